@@ -1,0 +1,1 @@
+"""Benchmarks: each module has ``main(argv=None)`` that prints figures and asserts nothing."""

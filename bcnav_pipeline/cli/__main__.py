@@ -1,0 +1,3 @@
+from bcnav_pipeline.cli import run
+
+run()

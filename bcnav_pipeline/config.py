@@ -1,0 +1,404 @@
+"""The one typed schema of ``params.yaml``.
+
+Every field carries its unit in its name or its description. Unknown keys, wrong types and
+out-of-range values are errors; :func:`load_params` names the offending key and the file it came
+from. Sections are owned by the subsystem named in their docstring; stages read slices of it.
+"""
+
+from __future__ import annotations
+
+import copy
+from pathlib import Path
+from typing import Any, Literal
+
+import yaml
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+
+
+class ParamsError(ValueError):
+    """Bad parameters: the message names the key and the file (or override) it came from."""
+
+
+class _Section(BaseModel):
+    model_config = ConfigDict(extra="forbid", validate_assignment=True)
+
+
+# ---------------------------------------------------------------------------------------------
+# Suites and simulation
+# ---------------------------------------------------------------------------------------------
+
+
+class SuiteParams(_Section):
+    """A pair of worlds: one to train in, one to test in."""
+
+    train_world: str = Field(description="World name used for demonstrations and training.")
+    test_world: str = Field(description="Unseen world used only for evaluation.")
+
+
+class RobotParams(_Section):
+    """Clearpath Husky geometry and limits (sim/, nav/)."""
+
+    length_m: float = Field(0.990, gt=0, description="Chassis length [m].")
+    width_m: float = Field(0.670, gt=0, description="Chassis width [m].")
+    height_m: float = Field(0.390, gt=0, description="Chassis height [m].")
+    max_speed_mps: float = Field(1.0, gt=0, description="Maximum forward speed [m/s].")
+    max_reverse_speed_mps: float = Field(0.0, ge=0, description="Maximum reverse speed [m/s].")
+    max_yaw_rate_radps: float = Field(1.5, gt=0, description="Maximum yaw rate [rad/s].")
+    max_accel_mps2: float = Field(2.0, gt=0, description="Linear acceleration limit [m/s^2].")
+    max_yaw_accel_radps2: float = Field(4.0, gt=0, description="Yaw acceleration limit [rad/s^2].")
+
+
+class LidarParams(_Section):
+    """360 deg planar lidar (sim/sensors)."""
+
+    num_beams: int = Field(72, ge=8, description="Beams over 360 deg; beam i at i*360/n deg.")
+    max_range_m: float = Field(10.0, gt=0, description="Maximum range [m]; misses read this.")
+    noise_std_m: float = Field(0.0, ge=0, description="Gaussian range noise std [m].")
+    mount_height_m: float = Field(0.3, gt=0, description="Beam plane height above floor [m].")
+
+
+class SemanticParams(_Section):
+    """Four 120 deg corner cameras giving a 72-segment target-visibility vector (sim/sensors)."""
+
+    num_segments: int = Field(72, ge=8, description="Segments over 360 deg.")
+    camera_hfov_deg: float = Field(120.0, gt=0, le=360, description="Per-camera HFOV [deg].")
+    max_range_m: float = Field(10.0, gt=0, description="Maximum visibility range [m].")
+    rays_per_segment: int = Field(3, ge=1, description="Rays cast per segment for occlusion.")
+
+
+class SimParams(_Section):
+    """pybullet simulation (sim/)."""
+
+    control_rate_hz: float = Field(10.0, gt=0, description="Control and recording rate [Hz].")
+    motion_model: Literal["kinematic", "dynamic"] = Field(
+        "kinematic", description="'kinematic' unicycle integration or 'dynamic' URDF wheels."
+    )
+    robot: RobotParams = Field(default_factory=RobotParams)
+    lidar: LidarParams = Field(default_factory=LidarParams)
+    semantic: SemanticParams = Field(default_factory=SemanticParams)
+
+
+class FeatureParams(_Section):
+    """State features (features.py, paper §3.1)."""
+
+    stack_size: int = Field(2, ge=1, description="Temporal stack depth m (paper: 2).")
+    bearing_bins: int = Field(20, ge=2, description="Bins of the goal-bearing encoding f_B.")
+
+
+class ActionParams(_Section):
+    """The 9 waypoint classes (actions.py, paper §3.2)."""
+
+    num_waypoints: int = Field(9, ge=2, description="Number of waypoint classes L.")
+    span_deg: float = Field(180.0, gt=0, le=360, description="Arc spanned, centred ahead [deg].")
+    radius_m: float = Field(2.0, gt=0, description="Waypoint distance from the robot [m].")
+
+
+# ---------------------------------------------------------------------------------------------
+# Navigation stack
+# ---------------------------------------------------------------------------------------------
+
+
+class CostmapParams(_Section):
+    """Occupancy costmap with Nav2-style inflation (nav/costmap)."""
+
+    resolution_m: float = Field(0.05, gt=0, le=1.0, description="Cell size [m].")
+    inflation_radius_m: float = Field(0.55, ge=0, description="Inflation radius [m] (Nav2).")
+    cost_scaling_factor: float = Field(10.0, gt=0, description="Exponential decay [1/m] (Nav2).")
+    semantic_extra_inflation_m: float = Field(
+        1.0, ge=0, description="Extra inflation around target-labelled obstacles [m]."
+    )
+
+
+class LocalPlannerParams(_Section):
+    """DWA-style differential-drive local planner (nav/local_planner)."""
+
+    sim_time_s: float = Field(1.5, gt=0, description="Trajectory rollout horizon [s].")
+    linear_samples: int = Field(7, ge=2, description="Velocity samples for v.")
+    angular_samples: int = Field(15, ge=2, description="Velocity samples for omega.")
+    goal_tolerance_m: float = Field(0.25, gt=0, description="Waypoint reached within [m].")
+    timeout_s: float = Field(15.0, gt=0, description="Give up on a waypoint after [s].")
+    path_distance_bias: float = Field(1.0, ge=0, description="Weight of distance to waypoint.")
+    obstacle_cost_bias: float = Field(0.02, ge=0, description="Weight of costmap cost.")
+    heading_bias: float = Field(0.3, ge=0, description="Weight of heading error.")
+    footprint_padding_m: float = Field(
+        0.03, ge=0, description="Clearance kept beyond the footprint's covering circles [m]."
+    )
+
+
+class GlobalPlannerParams(_Section):
+    """Cost-aware grid planner (nav/global_planner): Dijkstra potential from the goal."""
+
+    resolution_m: float = Field(
+        0.1, gt=0, le=1.0, description="Planning-grid cell size [m] (coarser than the costmap "
+        "for speed: ~5 ms per plan on the 62x31 m world at 0.1 m)."
+    )
+    cost_weight: float = Field(
+        3.0, ge=0, description="Edge cost = length * (1 + cost_weight * cost/252) [-]."
+    )
+
+
+class NavParams(_Section):
+    """The move_base-like stack (nav/)."""
+
+    costmap: CostmapParams = Field(default_factory=CostmapParams)
+    local: LocalPlannerParams = Field(default_factory=LocalPlannerParams)
+    global_planner: GlobalPlannerParams = Field(default_factory=GlobalPlannerParams)
+    lookahead_m: float = Field(2.0, gt=0, description="Sub-goal distance along the plan [m].")
+    goal_tolerance_m: float = Field(0.8, gt=0, description="Goal reached within [m].")
+    max_decisions: int = Field(100, ge=1, description="Decision budget per episode.")
+
+
+# ---------------------------------------------------------------------------------------------
+# Stages
+# ---------------------------------------------------------------------------------------------
+
+
+class GenerateParams(_Section):
+    """Stage generate_planner_demos (paper §3.4.1, §4.2)."""
+
+    episodes_per_suite: int = Field(200, ge=1, description="Random start/goal pairs per suite.")
+    min_start_goal_distance_m: float = Field(4.0, ge=0, description="Minimum start-goal [m].")
+    workers: int = Field(2, ge=1, description="Processes in the pool.")
+    seed: int = Field(0, ge=0, description="Base seed; episode k uses seed + k.")
+
+
+class ScriptedHumanParams(_Section):
+    """The scripted human stand-in (demos/scripted)."""
+
+    clearance_m: float = Field(1.5, ge=0, description="Berth kept around target obstacles [m].")
+    speed_mps: float = Field(0.6, gt=0, description="Mean driving speed [m/s].")
+    speed_jitter_mps: float = Field(0.08, ge=0, description="Speed noise std [m/s].")
+    heading_jitter_rad: float = Field(0.05, ge=0, description="Heading noise std [rad].")
+    reaction_lag_s: float = Field(0.3, ge=0, description="Operator reaction lag [s].")
+
+
+class IngestParams(_Section):
+    """Stage ingest_human_demos (paper §4.2)."""
+
+    source: Literal["scripted", "recordings"] = Field(
+        "scripted", description="'scripted' stand-in, or 'recordings' in raw_dir."
+    )
+    raw_dir: str = Field("datasets/raw", description="Folder of real recordings, per suite.")
+    demos_per_task: int = Field(4, ge=1, description="Demonstrations per task (paper: 4).")
+    seed: int = Field(0, ge=0, description="Seed of the scripted stand-in.")
+    max_speed_mps: float = Field(2.0, gt=0, description="Faster recordings are rejected [m/s].")
+    max_jump_m: float = Field(0.5, gt=0, description="Larger pose jumps are teleports [m].")
+    scripted: ScriptedHumanParams = Field(default_factory=ScriptedHumanParams)
+
+
+class SegmentParams(_Section):
+    """Stage segment (paper §3.4.2)."""
+
+    displacement_m: float = Field(2.0, gt=0, description="Segment displacement [m].")
+
+
+class AugmentParams(_Section):
+    """Stage augment (paper §4.2.1)."""
+
+    rotation_deg: float = Field(45.0, gt=0, lt=180, description="Corrective rotation [deg].")
+    enabled: bool = Field(True, description="Add corrective frames (off for an ablation).")
+
+
+class TrainPhaseParams(_Section):
+    """One training phase."""
+
+    epochs: int = Field(description="Epochs over the training set.", ge=1)
+    batch_size: int = Field(9, ge=1, description="Samples per batch (paper: 9).")
+    learning_rate: float = Field(1e-3, gt=0, description="Adam learning rate.")
+    validation_fraction: float = Field(0.0, ge=0, lt=1, description="Held-out episode share.")
+
+
+class TrainParams(_Section):
+    """Stages pretrain and finetune (paper §3.4, §4.2)."""
+
+    methods: list[Literal["bc", "bojarski", "pfeiffer", "bc_human_only"]] = Field(
+        default_factory=lambda: ["bc", "bojarski", "pfeiffer", "bc_human_only"],
+        description="Methods to train.",
+    )
+    seeds: list[int] = Field(default_factory=lambda: [0], description="Training seeds.")
+    pretrain: TrainPhaseParams = Field(default_factory=lambda: TrainPhaseParams(epochs=90))
+    finetune: TrainPhaseParams = Field(default_factory=lambda: TrainPhaseParams(epochs=50))
+    num_threads: int = Field(1, ge=1, description="torch intra-op threads per process.")
+
+
+class EvaluateParams(_Section):
+    """Stage evaluate (paper §4.1, §4.3)."""
+
+    trials_per_task: int = Field(50, ge=1, description="Trials per task and method.")
+    success_radius_m: float = Field(0.8, gt=0, description="Success within [m] of the goal.")
+    max_decisions: int = Field(100, ge=1, description="Decision budget per trial.")
+    start_jitter_m: float = Field(0.2, ge=0, description="Start position jitter std [m].")
+    start_yaw_jitter_rad: float = Field(0.1, ge=0, description="Start yaw jitter std [rad].")
+    lidar_noise_std_m: float = Field(0.02, ge=0, description="Lidar noise during trials [m].")
+    seed: int = Field(0, ge=0, description="Base seed of trial k.")
+    workers: int = Field(2, ge=1, description="Processes in the pool.")
+    executor: Literal["process", "ray"] = Field("process", description="Where trials run.")
+    ray_address: str | None = Field(None, description="Ray cluster address; None starts local.")
+
+
+class ReportParams(_Section):
+    """Stage report (paper Fig. 3-4)."""
+
+    alpha: float = Field(0.05, gt=0, lt=1, description="Family-wise significance level.")
+    bootstrap_samples: int = Field(2000, ge=100, description="Bootstrap resamples over seeds.")
+    rollouts_per_method_in_map: int = Field(3, ge=0, description="Rollouts drawn per method.")
+
+
+class Params(_Section):
+    """All parameters of the pipeline (``params.yaml``)."""
+
+    suites: dict[str, SuiteParams] = Field(
+        default_factory=lambda: {
+            "simple": SuiteParams(train_world="simple_train", test_world="simple_test"),
+            "urban": SuiteParams(train_world="urban_train", test_world="urban_test"),
+        },
+        description="Suites by name; stages loop over them.",
+    )
+    sim: SimParams = Field(default_factory=SimParams)
+    features: FeatureParams = Field(default_factory=FeatureParams)
+    actions: ActionParams = Field(default_factory=ActionParams)
+    nav: NavParams = Field(default_factory=NavParams)
+    generate: GenerateParams = Field(default_factory=GenerateParams)
+    ingest: IngestParams = Field(default_factory=IngestParams)
+    segment: SegmentParams = Field(default_factory=SegmentParams)
+    augment: AugmentParams = Field(default_factory=AugmentParams)
+    train: TrainParams = Field(default_factory=TrainParams)
+    evaluate: EvaluateParams = Field(default_factory=EvaluateParams)
+    report: ReportParams = Field(default_factory=ReportParams)
+
+    @model_validator(mode="after")
+    def _suites_nonempty(self) -> "Params":
+        if not self.suites:
+            raise ValueError("at least one suite is required")
+        return self
+
+    def slice(self, keys: list[str] | tuple[str, ...]) -> dict[str, Any]:
+        """The values at dotted ``keys``, e.g. ``["suites", "sim.lidar"]``, as plain data."""
+        data = self.model_dump(mode="json")
+        return {key: get_dotted(data, key) for key in keys}
+
+
+# ---------------------------------------------------------------------------------------------
+# Loading: layered files + -S overrides, with the origin of every key kept for error messages
+# ---------------------------------------------------------------------------------------------
+
+
+def get_dotted(data: dict[str, Any], key: str) -> Any:
+    node: Any = data
+    for part in key.split("."):
+        if not isinstance(node, dict) or part not in node:
+            raise KeyError(key)
+        node = node[part]
+    return node
+
+
+def _set_dotted(data: dict[str, Any], key: str, value: Any) -> None:
+    parts = key.split(".")
+    node = data
+    for part in parts[:-1]:
+        child = node.get(part)
+        if not isinstance(child, dict):
+            child = {}
+            node[part] = child
+        node = child
+    node[parts[-1]] = value
+
+
+def _flatten(data: Any, prefix: str = "") -> dict[str, Any]:
+    if not isinstance(data, dict) or not data:
+        return {prefix: data} if prefix else {}
+    out: dict[str, Any] = {}
+    for key, value in data.items():
+        path = f"{prefix}.{key}" if prefix else str(key)
+        if isinstance(value, dict) and value:
+            out.update(_flatten(value, path))
+        out[path] = value
+    return out
+
+
+def _deep_merge(base: dict[str, Any], layer: dict[str, Any]) -> dict[str, Any]:
+    merged = copy.deepcopy(base)
+    for key, value in layer.items():
+        if isinstance(value, dict) and isinstance(merged.get(key), dict):
+            merged[key] = _deep_merge(merged[key], value)
+        else:
+            merged[key] = copy.deepcopy(value)
+    return merged
+
+
+def _read_yaml_mapping(path: Path) -> dict[str, Any]:
+    try:
+        data = yaml.safe_load(path.read_text())
+    except FileNotFoundError as exc:
+        raise ParamsError(f"{path}: params file not found") from exc
+    except yaml.YAMLError as exc:
+        raise ParamsError(f"{path}: not valid YAML: {exc}") from exc
+    if data is None:
+        return {}
+    if not isinstance(data, dict):
+        raise ParamsError(f"{path}: expected a mapping of parameters at the top level")
+    return data
+
+
+def parse_override(text: str) -> tuple[str, Any]:
+    """``key.path=value`` with the value parsed as YAML (``3``, ``0.5``, ``[0, 1]``, ``ray``)."""
+    if "=" not in text:
+        raise ParamsError(f"-S {text!r}: expected key.path=value")
+    key, raw = text.split("=", 1)
+    key = key.strip()
+    if not key or any(not part for part in key.split(".")):
+        raise ParamsError(f"-S {text!r}: empty key")
+    try:
+        value = yaml.safe_load(raw) if raw.strip() else ""
+    except yaml.YAMLError as exc:
+        raise ParamsError(f"-S {text!r}: value is not valid YAML: {exc}") from exc
+    return key, value
+
+
+def load_params(
+    files: list[Path] | tuple[Path, ...],
+    overrides: list[str] | tuple[str, ...] = (),
+) -> Params:
+    """Load ``files`` in order (later layers win), apply ``-S`` overrides and validate.
+
+    Raises :class:`ParamsError` naming the key and its origin (a file or ``-S``).
+    """
+    merged: dict[str, Any] = {}
+    origin: dict[str, str] = {}
+    for path in files:
+        layer = _read_yaml_mapping(Path(path))
+        for key in _flatten(layer):
+            origin[key] = str(path)
+        merged = _deep_merge(merged, layer)
+    for text in overrides:
+        key, value = parse_override(text)
+        _set_dotted(merged, key, value)
+        origin[key] = f"-S {text}"
+        for sub in _flatten(value, key):
+            origin[sub] = f"-S {text}"
+    try:
+        return Params.model_validate(merged)
+    except ValidationError as exc:
+        messages = []
+        for error in exc.errors():
+            key = ".".join(str(p) for p in error["loc"])
+            source = _origin_of(key, origin, files)
+            if error["type"] == "extra_forbidden":
+                messages.append(f"{source}: unknown key {key!r}")
+            else:
+                messages.append(f"{source}: key {key!r}: {error['msg']}")
+        raise ParamsError("; ".join(messages)) from None
+
+
+def _origin_of(key: str, origin: dict[str, str], files: list[Path] | tuple[Path, ...]) -> str:
+    probe = key
+    while probe:
+        if probe in origin:
+            return origin[probe]
+        probe = probe.rpartition(".")[0]
+    return str(files[0]) if files else "<defaults>"
+
+
+def default_params_yaml() -> str:
+    """The defaults of the schema as YAML (what ``params.yaml`` starts as)."""
+    return yaml.safe_dump(Params().model_dump(mode="json"), sort_keys=False)

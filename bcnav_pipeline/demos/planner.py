@@ -1,0 +1,232 @@
+"""The planner demonstrator: D_nav from the classical stack (paper §3.4.1, Fig. 2B-C).
+
+At each *decision* the demonstrator
+
+1. records the state (pose, lidar, semantic, goal bearing/distance) — the first control frame
+   of the decision, marked in ``decision_frames``;
+2. asks the global planner for a plan and takes the first plan point at least
+   ``nav.lookahead_m`` (2.0 m) from the robot (the goal itself when it is nearer);
+3. picks the waypoint class nearest, by direction, to that sub-goal. The class waypoint may lie
+   in inflated space (it is 2 m away on a fixed arc, not on the plan): then the nearest class,
+   by angle, whose waypoint pose the footprint can occupy is used instead (counted in
+   ``substitutions``); a class whose waypoint just blocked the robot is skipped once;
+4. lets the DWA local planner drive to that waypoint at the control rate, recording every
+   control frame (state, commanded ``(v, omega)``, active class),
+
+until the goal is within ``nav.goal_tolerance_m`` (success), a collision, or
+``nav.max_decisions`` decisions (failure). The simulator is anything with the
+:class:`SimLike` methods; this module does not import pybullet.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from dataclasses import dataclass, field
+from typing import Any, Literal, Protocol
+
+import numpy as np
+
+from bcnav_pipeline.actions import (
+    class_to_world_waypoint,
+    nearest_class_world,
+    waypoint_angles_rad,
+)
+from bcnav_pipeline.config import ActionParams, NavParams
+from bcnav_pipeline.constants import (
+    ACTION,
+    OBS_GOAL,
+    OBS_LIDAR,
+    OBS_SEMANTIC,
+    OBS_STATE,
+    WAYPOINT_CLASS,
+)
+from bcnav_pipeline.features import goal_features
+from bcnav_pipeline.nav.global_planner import NoPathError, lookahead_point
+from bcnav_pipeline.nav.local_planner import drive_to_waypoint
+from bcnav_pipeline.nav.stack import NavStack
+
+logger = logging.getLogger(__name__)
+
+Outcome = Literal["success", "collision", "decision_budget", "no_path"]
+
+
+class SimLike(Protocol):
+    """What the demonstrator needs from :class:`bcnav_pipeline.sim.Simulation`."""
+
+    def set_pose(self, x_m: float, y_m: float, yaw_rad: float) -> Any: ...
+    @property
+    def pose(self) -> Any: ...
+    def step(self, v_mps: float, omega_radps: float) -> Any: ...
+    def scan(self) -> Any: ...
+
+
+@dataclass
+class DemoResult:
+    """One demonstration: per-frame arrays (DESIGN §2 raw keys) and what happened."""
+
+    frames: dict[str, np.ndarray]
+    decision_frames: list[int]
+    decision_classes: list[int]
+    outcome: Outcome
+    substitutions: int = 0
+    waypoint_outcomes: dict[str, int] = field(default_factory=dict)
+
+    @property
+    def success(self) -> bool:
+        return self.outcome == "success"
+
+    @property
+    def num_frames(self) -> int:
+        return len(self.frames[ACTION])
+
+    def path_length_m(self) -> float:
+        xy = self.frames[OBS_STATE][:, :2]
+        return float(np.hypot(*np.diff(xy, axis=0).T).sum()) if len(xy) > 1 else 0.0
+
+
+def _pose_array(pose: Any) -> np.ndarray:
+    return np.asarray(
+        [pose.x_m, pose.y_m, pose.yaw_rad] if hasattr(pose, "yaw_rad") else pose,
+        dtype=np.float64,
+    ).reshape(3)
+
+
+def _step_parts(result: Any) -> tuple[np.ndarray, bool]:
+    if hasattr(result, "collided"):
+        return _pose_array(result.pose), bool(result.collided)
+    pose, collided = result
+    return _pose_array(pose), bool(collided)
+
+
+def choose_class(
+    stack: NavStack,
+    pose: np.ndarray,
+    subgoal_xy_m: np.ndarray,
+    actions: ActionParams,
+    skip: frozenset[int] = frozenset(),
+) -> tuple[int, int]:
+    """``(class, nearest)``: the class to execute and the class nearest to the sub-goal.
+
+    They differ when the nearest class's waypoint pose (heading from the robot towards it) is
+    not free for the footprint, or is in ``skip``: then the nearest free class by angle is
+    used; with no free class at all, the nearest one is kept.
+    """
+    nearest = nearest_class_world(subgoal_xy_m, pose, actions)
+    angles = waypoint_angles_rad(actions)
+    order = np.argsort(np.abs(angles - angles[nearest]), kind="stable")
+    for cls in (int(c) for c in order):
+        if cls in skip:
+            continue
+        wp = class_to_world_waypoint(cls, pose, actions)
+        heading = math.atan2(wp[1] - pose[1], wp[0] - pose[0])
+        if stack.local_planner.is_pose_free(np.array([wp[0], wp[1], heading])):
+            return cls, nearest
+    return nearest, nearest
+
+
+class _Recorder:
+    def __init__(self) -> None:
+        self.rows: dict[str, list[np.ndarray]] = {
+            OBS_STATE: [], OBS_LIDAR: [], OBS_SEMANTIC: [], OBS_GOAL: [], ACTION: [],
+            WAYPOINT_CLASS: [],
+        }
+
+    def add(self, pose: np.ndarray, scan: Any, goal_xy: np.ndarray, v: float, w: float,
+            cls: int) -> None:
+        bearing, distance = goal_features(pose, goal_xy)
+        self.rows[OBS_STATE].append(np.asarray(pose, dtype=np.float32))
+        self.rows[OBS_LIDAR].append(np.asarray(scan.lidar_m, dtype=np.float32))
+        self.rows[OBS_SEMANTIC].append(np.asarray(scan.semantic, dtype=np.float32))
+        self.rows[OBS_GOAL].append(np.array([bearing, distance], dtype=np.float32))
+        self.rows[ACTION].append(np.array([v, w], dtype=np.float32))
+        self.rows[WAYPOINT_CLASS].append(np.array([cls], dtype=np.int64))
+
+    def __len__(self) -> int:
+        return len(self.rows[ACTION])
+
+    def arrays(self, num_beams: int) -> dict[str, np.ndarray]:
+        empty = {OBS_STATE: (3,), OBS_LIDAR: (num_beams,), OBS_SEMANTIC: (num_beams,),
+                 OBS_GOAL: (2,), ACTION: (2,), WAYPOINT_CLASS: (1,)}
+        out = {}
+        for key, rows in self.rows.items():
+            dtype = np.int64 if key == WAYPOINT_CLASS else np.float32
+            out[key] = np.stack(rows) if rows else np.zeros((0, *empty[key]), dtype=dtype)
+        return out
+
+
+def run_planner_demo(
+    sim: SimLike,
+    stack: NavStack,
+    start: tuple[float, float, float],
+    goal_xy: tuple[float, float],
+    nav: NavParams,
+    actions: ActionParams,
+    num_beams: int = 72,
+) -> DemoResult:
+    """Drive ``sim`` from ``start`` to ``goal_xy`` with the planner demonstrator (module doc)."""
+    goal = np.asarray(goal_xy, dtype=np.float64)
+    sim.set_pose(*start)
+    pose = _pose_array(sim.pose)
+    velocity = (0.0, 0.0)
+    rec = _Recorder()
+    decision_frames: list[int] = []
+    decision_classes: list[int] = []
+    substitutions = 0
+    waypoint_outcomes: dict[str, int] = {}
+    skip: frozenset[int] = frozenset()
+    last_blocked_pose: np.ndarray | None = None
+
+    def at_goal(p: np.ndarray) -> bool:
+        return math.hypot(goal[0] - p[0], goal[1] - p[1]) <= nav.goal_tolerance_m
+
+    outcome: Outcome = "decision_budget"
+    for _ in range(nav.max_decisions):
+        if at_goal(pose):
+            outcome = "success"
+            break
+        try:
+            path = stack.global_planner.plan(pose[:2], goal)
+        except NoPathError as exc:
+            logger.debug("%s", exc)
+            outcome = "no_path"
+            break
+        subgoal = lookahead_point(path, pose[:2], nav.lookahead_m)
+        if last_blocked_pose is None or np.hypot(*(pose[:2] - last_blocked_pose[:2])) > 0.1:
+            skip = frozenset()
+        cls, nearest = choose_class(stack, pose, subgoal, actions, skip)
+        substitutions += int(cls != nearest)
+        waypoint = class_to_world_waypoint(cls, pose, actions)
+        decision_frames.append(len(rec))
+        decision_classes.append(cls)
+        frames_before = len(rec)
+
+        def step(v: float, w: float, _cls: int = cls) -> tuple[np.ndarray, bool]:
+            rec.add(_pose_array(sim.pose), sim.scan(), goal, v, w, _cls)
+            return _step_parts(sim.step(v, w))
+
+        result = drive_to_waypoint(
+            stack.local_planner, waypoint, pose, velocity, step, stop=at_goal
+        )
+        waypoint_outcomes[result.outcome] = waypoint_outcomes.get(result.outcome, 0) + 1
+        pose, velocity = result.pose, result.velocity
+        if len(rec) == frames_before:  # the decision produced no frame: not a decision
+            decision_frames.pop()
+            decision_classes.pop()
+        if result.outcome == "collided":
+            outcome = "collision"
+            break
+        if result.outcome == "blocked":
+            last_blocked_pose = pose.copy()
+            skip = skip | {cls}
+    else:
+        if at_goal(pose):
+            outcome = "success"
+    return DemoResult(
+        frames=rec.arrays(num_beams),
+        decision_frames=decision_frames,
+        decision_classes=decision_classes,
+        outcome=outcome,
+        substitutions=substitutions,
+        waypoint_outcomes=waypoint_outcomes,
+    )

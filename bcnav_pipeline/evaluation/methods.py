@@ -1,0 +1,46 @@
+"""Names of the methods that the evaluation compares (paper §4.3, issue 7).
+
+``bc`` is the proposed method; ``bojarski`` and ``pfeiffer`` are the paper's baselines (the
+family of Welch t-tests that Fig. 4 marks with ***). The extra rows are references and
+ablations: the classical planner alone, ``bc`` straight from pretraining (no fine-tuning),
+``bc`` trained on the human demonstrations only, and ``bc`` with the action mask that never
+sends a waypoint inside the inflated obstacles (the paper's suggested fix, §5).
+"""
+
+from __future__ import annotations
+
+PROPOSED = "bc"
+BOJARSKI = "bojarski"
+PFEIFFER = "pfeiffer"
+PLANNER = "planner"
+BC_PRETRAIN_ONLY = "bc_pretrain_only"
+BC_HUMAN_ONLY = "bc_human_only"
+BC_MASKED = "bc_masked"
+
+BASELINES: tuple[str, ...] = (BOJARSKI, PFEIFFER)
+EXTRA_ROWS: tuple[str, ...] = (PLANNER, BC_PRETRAIN_ONLY, BC_HUMAN_ONLY, BC_MASKED)
+ALL_METHODS: tuple[str, ...] = (PROPOSED, *BASELINES, *EXTRA_ROWS)
+
+# Methods that act at the control rate (v, omega) instead of choosing waypoints.
+END_TO_END: frozenset[str] = frozenset(BASELINES)
+
+DISPLAY_NAMES: dict[str, str] = {
+    PROPOSED: "Proposed (BC)",
+    BOJARSKI: "Bojarski et al.",
+    PFEIFFER: "Pfeiffer et al.",
+    PLANNER: "Planner alone",
+    BC_PRETRAIN_ONLY: "BC, no fine-tuning",
+    BC_HUMAN_ONLY: "BC, human data only",
+    BC_MASKED: "BC + obstacle mask",
+}
+
+
+def display_name(method: str) -> str:
+    """A human-readable name for ``method`` (the method id itself when unknown)."""
+    return DISPLAY_NAMES.get(method, method)
+
+
+def ordered(methods: list[str] | tuple[str, ...] | set[str]) -> list[str]:
+    """``methods`` in the canonical report order; unknown names follow, sorted."""
+    known = [m for m in ALL_METHODS if m in methods]
+    return known + sorted(set(methods) - set(ALL_METHODS))

@@ -1,0 +1,144 @@
+"""Global planner: cost-aware 8-connected grid search on a (coarse) costmap, NavFn-style.
+
+Like ROS NavFn, the planner propagates a cost-to-go potential *from the goal* over the whole
+grid (Dijkstra, scipy's compiled ``csgraph.dijkstra``) and extracts a plan for any start by
+following the predecessor tree. The potential depends only on the goal and the static costmap,
+so it is computed once per goal and cached: re-planning from a new pose (every decision of the
+demonstrator) then costs only the path extraction (~0.1 ms).
+
+Speed: on the 62x31 m world a full potential takes ~5 ms on the default 0.1 m planning grid
+(1/4 of the cells of the 0.05 m local costmap would take ~4x longer). The planning grid is
+built from the same world with the same inflation (:func:`~bcnav_pipeline.nav.costmap.
+build_costmap` with ``resolution_m``), so the plan respects the Nav2 cost semantics.
+
+Edge cost between neighbouring cells a, b: ``length_m * (1 + cost_weight * (c_a + c_b) /
+(2 * 252))``; cells with cost >= ``INSCRIBED`` are not traversable. Pure numpy/scipy, no I/O.
+"""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.sparse as sp
+from scipy.sparse.csgraph import dijkstra
+
+from bcnav_pipeline.nav.costmap import INSCRIBED, MAX_NON_OBSTACLE, Costmap
+
+logger = logging.getLogger(__name__)
+
+_NEIGHBOUR_STEPS = ((0, 1), (1, 0), (1, 1), (1, -1))  # (dy, dx); the graph is undirected
+_NO_PREDECESSOR = -9999
+
+
+class NoPathError(RuntimeError):
+    """No traversable path joins the start and the goal."""
+
+
+@dataclass
+class GlobalPlanner:
+    """Plans on ``costmap`` (a planning-resolution costmap) with a cached potential per goal."""
+
+    costmap: Costmap
+    cost_weight: float = 3.0
+    _graph: sp.csr_matrix = field(init=False, repr=False)
+    _goal_cell: int | None = field(default=None, init=False, repr=False)
+    _potential: np.ndarray | None = field(default=None, init=False, repr=False)
+    _predecessors: np.ndarray | None = field(default=None, init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        self._traversable = self.costmap.cost < INSCRIBED
+        self._graph = self._build_graph()
+
+    def _build_graph(self) -> sp.csr_matrix:
+        cost = self.costmap.cost
+        ny, nx = cost.shape
+        index = np.arange(ny * nx).reshape(ny, nx)
+        weight = 1.0 + self.cost_weight * cost.astype(np.float64) / MAX_NON_OBSTACLE
+        rows, cols, vals = [], [], []
+        for dy, dx in _NEIGHBOUR_STEPS:
+            a = (slice(0, ny - dy), slice(max(0, -dx), nx - max(0, dx)))
+            b = (slice(dy, ny), slice(max(0, dx), nx + min(0, dx) if dx < 0 else nx))
+            ok = self._traversable[a] & self._traversable[b]
+            length_m = float(np.hypot(dx, dy)) * self.costmap.resolution_m
+            rows.append(index[a][ok])
+            cols.append(index[b][ok])
+            vals.append((length_m * 0.5 * (weight[a] + weight[b]))[ok])
+        n = ny * nx
+        return sp.csr_matrix(
+            (np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(n, n)
+        )
+
+    def _flat(self, xy_m: np.ndarray) -> int:
+        ix, iy = self.costmap.cell_of(np.asarray(xy_m, dtype=np.float64))
+        return int(iy) * self.costmap.shape[1] + int(ix)
+
+    def set_goal(self, goal_xy_m: np.ndarray) -> None:
+        """Compute (or reuse) the cost-to-go potential of ``goal_xy_m``."""
+        goal_cell = self._flat(goal_xy_m)
+        if goal_cell == self._goal_cell:
+            return
+        potential, predecessors = dijkstra(
+            self._graph, directed=False, indices=goal_cell, return_predecessors=True
+        )
+        self._goal_cell, self._potential, self._predecessors = goal_cell, potential, predecessors
+
+    def cost_to_go(self, xy_m: np.ndarray) -> float:
+        """Potential [weighted m] of the cell holding ``xy_m`` (inf where unreachable)."""
+        if self._potential is None:
+            raise RuntimeError("set_goal() first")
+        return float(self._potential[self._flat(xy_m)])
+
+    def plan(
+        self, start_xy_m: np.ndarray, goal_xy_m: np.ndarray, snap_radius_m: float = 0.5
+    ) -> np.ndarray:
+        """Plan from ``start_xy_m`` to ``goal_xy_m``: cell centres, shape (N, 2) [m], the first
+        one the start cell, the last exactly ``goal_xy_m``.
+
+        A start in a non-traversable cell (e.g. the robot brushing an inflated wall) snaps to the
+        reachable cell of lowest potential within ``snap_radius_m``. Raises NoPathError when
+        nothing is reachable.
+        """
+        self.set_goal(goal_xy_m)
+        assert self._potential is not None and self._predecessors is not None
+        cell = self._reachable_start(np.asarray(start_xy_m, dtype=np.float64), snap_radius_m)
+        if cell is None:
+            raise NoPathError(
+                f"no path from ({start_xy_m[0]:.2f}, {start_xy_m[1]:.2f}) to "
+                f"({goal_xy_m[0]:.2f}, {goal_xy_m[1]:.2f})"
+            )
+        cells = [cell]
+        pred = self._predecessors
+        while cells[-1] != self._goal_cell:
+            cells.append(int(pred[cells[-1]]))
+        flat = np.asarray(cells)
+        nx = self.costmap.shape[1]
+        path = self.costmap.cell_center_m(flat % nx, flat // nx)
+        path[-1] = np.asarray(goal_xy_m, dtype=np.float64)[:2]
+        return path
+
+    def _reachable_start(self, start_xy: np.ndarray, snap_radius_m: float) -> int | None:
+        assert self._potential is not None
+        cell = self._flat(start_xy)
+        if np.isfinite(self._potential[cell]):
+            return cell
+        ny, nx = self.costmap.shape
+        r = int(np.ceil(snap_radius_m / self.costmap.resolution_m))
+        cx, cy = cell % nx, cell // nx
+        ys, xs = np.mgrid[max(0, cy - r):min(ny, cy + r + 1), max(0, cx - r):min(nx, cx + r + 1)]
+        inside = (xs - cx) ** 2 + (ys - cy) ** 2 <= r * r
+        flat = (ys * nx + xs)[inside]
+        pot = self._potential[flat]
+        if not np.isfinite(pot).any():
+            return None
+        return int(flat[int(np.argmin(pot))])
+
+
+def lookahead_point(path_xy_m: np.ndarray, position_xy_m: np.ndarray, lookahead_m: float
+                    ) -> np.ndarray:
+    """The first plan point at least ``lookahead_m`` (Euclidean) from ``position_xy_m``; the
+    plan's last point (the goal) when none is that far (paper §3.4.1, Fig. 2B)."""
+    dist = np.hypot(*(np.asarray(path_xy_m) - np.asarray(position_xy_m)[:2]).T)
+    far = np.flatnonzero(dist >= lookahead_m)
+    return np.asarray(path_xy_m[far[0]] if len(far) else path_xy_m[-1], dtype=np.float64)

@@ -1,0 +1,1 @@
+"""The proposed behaviour-cloning waypoint classifier (paper §3.3)."""

@@ -1,0 +1,179 @@
+"""Build the report from in-memory inputs: summaries, figures, ``metrics.json`` content and the
+HTML page. No file I/O here (:mod:`bcnav_pipeline.report.loaders` reads the inputs, the
+``report`` stage writes the outputs).
+
+Example (a preview on synthetic data)::
+
+    from bcnav_pipeline.evaluation.synthetic import synthetic_trials
+    trials, worlds, demos = synthetic_trials()
+    inputs = ReportInputs(trials=trials, worlds={n: w for n, w in worlds.values()},
+                          human_demos=demos)
+    artifacts = build_report(inputs)
+    artifacts.html  # one self-contained page
+"""
+
+from __future__ import annotations
+
+import base64
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from bcnav_pipeline.config import ReportParams
+from bcnav_pipeline.evaluation import methods as Mth
+from bcnav_pipeline.evaluation.metrics import average_demonstration
+from bcnav_pipeline.evaluation.summary import Summary, summarize_trials
+from bcnav_pipeline.evaluation.trials import trajectory_xy
+from bcnav_pipeline.report import figures
+from bcnav_pipeline.report.html import render_page
+from bcnav_pipeline.worlds import World
+
+METRIC_FIELDS = (
+    "n_trials", "n_success", "success_rate", "success_se", "success_wilson_low",
+    "success_wilson_high", "inv_mhd_mean", "inv_mhd_se", "collision_rate", "timeout_rate",
+    "decision_steps_mean", "path_length_m_mean", "time_s_mean", "min_target_clearance_m_mean",
+    "n_seeds", "success_seed_mean", "success_seed_ci_low", "success_seed_ci_high",
+    "inv_mhd_seed_mean", "inv_mhd_seed_ci_low", "inv_mhd_seed_ci_high",
+)
+
+
+@dataclass
+class ReportInputs:
+    """Everything the report shows.
+
+    Attributes:
+        trials: a validated trials table (all suites), see
+            :mod:`bcnav_pipeline.evaluation.trials`.
+        worlds: world name -> World, for every world in ``trials``.
+        human_demos: (world, task_id) -> held-out human demonstrations, each (T, 2) [m].
+        params: the full params as plain data (``Params.model_dump(mode="json")``).
+        protocol: evaluation protocol facts shown in the report (success radius, decision
+            budget, the baselines' simulated-time budget, trials per task, seeds).
+        datasets: one dict per dataset (suite, name, episodes, frames, fps, ...).
+        stage_runs: stage name -> contents of ``stages/<stage>/run.json``.
+        provenance: git SHA, package versions, python, platform.
+    """
+
+    trials: pd.DataFrame
+    worlds: dict[str, World]
+    human_demos: dict[tuple[str, str], list[np.ndarray]] = field(default_factory=dict)
+    params: dict[str, Any] = field(default_factory=dict)
+    protocol: dict[str, Any] = field(default_factory=dict)
+    datasets: list[dict[str, Any]] = field(default_factory=list)
+    stage_runs: dict[str, dict[str, Any]] = field(default_factory=dict)
+    provenance: dict[str, Any] = field(default_factory=dict)
+
+
+@dataclass
+class WorldSection:
+    """One world's part of the page."""
+
+    suite: str
+    role: str
+    world: str
+    fig4_svg: str
+    fig3_png: bytes
+    rows: pd.DataFrame
+    comparisons: pd.DataFrame
+
+    @property
+    def fig3_data_uri(self) -> str:
+        return "data:image/png;base64," + base64.b64encode(self.fig3_png).decode("ascii")
+
+
+@dataclass
+class ReportArtifacts:
+    """``html``: the page; ``metrics``: the ``metrics.json`` content; ``figures``: file name
+    (under ``reports/figures/``) -> bytes."""
+
+    html: str
+    metrics: dict[str, Any]
+    figures: dict[str, bytes]
+    summary: Summary
+
+
+def _clean(value: Any) -> Any:
+    """JSON-safe scalars: NaN/inf -> None, numpy -> Python, floats rounded to 10 digits."""
+    if isinstance(value, (bool, np.bool_)):
+        return bool(value)
+    if isinstance(value, (int, np.integer)):
+        return int(value)
+    if isinstance(value, (float, np.floating)):
+        v = float(value)
+        return round(v, 10) if math.isfinite(v) else None
+    return value
+
+
+def metrics_dict(summary: Summary) -> dict[str, Any]:
+    """``{suite: {world: {method: {metric: value, "p_<metric>_vs_bc": p, ...}}}}``, nested
+    so that ``dvc metrics show`` lists ``suite.world.method.metric``."""
+    out: dict[str, Any] = {}
+    for row in summary.methods.to_dict("records"):
+        entry = {k: _clean(row[k]) for k in METRIC_FIELDS}
+        out.setdefault(row["suite"], {}).setdefault(row["world"], {})[row["method"]] = entry
+    for row in summary.comparisons.to_dict("records"):
+        entry = out[row["suite"]][row["world"]][row["other"]]
+        entry[f"p_{row['metric']}_vs_{row['reference']}"] = _clean(row["p_value"])
+        entry[f"significant_{row['metric']}_vs_{row['reference']}"] = bool(row["significant"])
+        entry[f"alpha_{row['metric']}_vs_{row['reference']}"] = _clean(row["alpha_corrected"])
+    return out
+
+
+def _sample_rollouts(trials: pd.DataFrame, per_method_task: int) -> dict[str, list[np.ndarray]]:
+    out: dict[str, list[np.ndarray]] = {}
+    if per_method_task <= 0:
+        return out
+    for method in Mth.ordered(set(trials["method"])):
+        rows = trials[trials["method"] == method]
+        picked = rows.groupby("task_id", sort=True).head(per_method_task)
+        trajs = [trajectory_xy(r) for _, r in picked.iterrows()]
+        out[method] = [t for t in trajs if len(t) >= 2]
+    return out
+
+
+def _world_section(suite: str, role: str, world_name: str, inputs: ReportInputs,
+                   summary: Summary, params: ReportParams, n_points: int) -> WorldSection:
+    rows = summary.methods[(summary.methods["suite"] == suite)
+                           & (summary.methods["world"] == world_name)]
+    comp = summary.comparisons
+    comp = comp[(comp["suite"] == suite) & (comp["world"] == world_name)] if not comp.empty \
+        else comp
+    marks = {(r.metric, r.other): bool(r.significant)
+             for r in comp.itertuples() if r.family == "baselines"} if not comp.empty else {}
+    fig4 = figures.success_mhd_bars_svg(rows, marks, f"{world_name} ({suite}, {role} world)")
+    world = inputs.worlds[world_name]
+    demos = {task: d for (w, task), d in sorted(inputs.human_demos.items()) if w == world_name}
+    averages = {task: average_demonstration(d, n_points) for task, d in demos.items() if d}
+    world_trials = inputs.trials[(inputs.trials["suite"] == suite)
+                                 & (inputs.trials["world"] == world_name)]
+    fig3 = figures.world_map_png(
+        world, demos=demos, average_demos=averages,
+        rollouts=_sample_rollouts(world_trials, params.rollouts_per_method_in_map),
+        title=f"{world_name}: human demonstrations and sample rollouts",
+    )
+    return WorldSection(suite=suite, role=role, world=world_name, fig4_svg=fig4,
+                        fig3_png=fig3, rows=rows, comparisons=comp)
+
+
+def build_report(inputs: ReportInputs, params: ReportParams | None = None,
+                 n_points: int = 200) -> ReportArtifacts:
+    """Summaries, figures, metrics and the HTML page. ``n_points``: arc-length resampling of
+    the average human demonstration drawn in Fig. 3."""
+    params = params or ReportParams()
+    summary = summarize_trials(inputs.trials, alpha=params.alpha,
+                               bootstrap_samples=params.bootstrap_samples, bootstrap_seed=0)
+    keys = (inputs.trials[["suite", "world_role", "world"]].drop_duplicates()
+            .sort_values(["suite", "world_role"], key=lambda s: s.map(
+                {"train": 0, "test": 1}) if s.name == "world_role" else s))
+    sections = [_world_section(r.suite, r.world_role, r.world, inputs, summary, params, n_points)
+                for r in keys.itertuples()]
+    figs: dict[str, bytes] = {}
+    for s in sections:
+        figs[f"{s.suite}_{s.world}_fig4.svg"] = s.fig4_svg.encode("utf-8")
+        figs[f"{s.suite}_{s.world}_fig3.png"] = s.fig3_png
+    html = render_page(inputs=inputs, summary=summary, sections=sections, params=params)
+    return ReportArtifacts(html=html, metrics=metrics_dict(summary), figures=figs,
+                           summary=summary)

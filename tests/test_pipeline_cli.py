@@ -1,0 +1,90 @@
+"""The bcnav CLI: stage list/status/run, exit codes, --params and -S."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+
+import pytest
+
+
+def bcnav(root, *args, env=None):
+    full_env = {**os.environ, "CI": "true", **(env or {})}
+    return subprocess.run(
+        [sys.executable, "-m", "bcnav_pipeline.cli", *args], cwd=root, env=full_env,
+        capture_output=True, text=True, timeout=120,
+    )
+
+
+def test_help_on_every_command(fake_project):
+    for args in ([], ["stage"], ["stage", "run"], ["stage", "list"], ["stage", "status"], ["dvc"], ["bench"]):
+        out = bcnav(fake_project, *args, "--help")
+        assert out.returncode == 0, (args, out.stderr)
+        assert "Usage" in out.stdout
+
+
+def test_stage_list_shows_order_inputs_outputs(fake_project):
+    out = bcnav(fake_project, "stage", "list")
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.index("1. numbers") < out.stdout.index("2. total")
+    assert "outputs: datasets/fake/numbers.json" in out.stdout
+    assert "inputs:  datasets/fake/numbers.json" in out.stdout
+
+
+def test_run_all_then_status(fake_project):
+    out = bcnav(fake_project, "stage", "run", "all", "-S", "generate.episodes_per_suite=2")
+    assert out.returncode == 0, out.stderr
+    assert "numbers: ran" in out.stdout and "total: ran" in out.stdout
+    assert json.loads((fake_project / "stages/total/sum.json").read_text()) == {"sum": 1}
+    status = bcnav(fake_project, "stage", "status", "-S", "generate.episodes_per_suite=2")
+    assert "numbers                    up to date" in status.stdout
+    stale = bcnav(fake_project, "stage", "status")
+    assert "numbers                    stale: params changed: generate.episodes_per_suite" in stale.stdout
+    again = bcnav(fake_project, "stage", "run", "all", "-S", "generate.episodes_per_suite=2")
+    assert "numbers: up to date" in again.stdout and "total: up to date" in again.stdout
+
+
+def test_params_file_layers(fake_project, tmp_path):
+    layer = tmp_path / "layer.yaml"
+    layer.write_text("generate:\n  episodes_per_suite: 4\n  seed: 1\n")
+    out = bcnav(fake_project, "stage", "run", "numbers", "--params", str(layer))
+    assert out.returncode == 0, out.stderr
+    assert json.loads((fake_project / "datasets/fake/numbers.json").read_text()) == [1, 2, 3, 4]
+
+
+@pytest.mark.parametrize(
+    "args, code, message",
+    [
+        (["stage", "run", "nope"], 2, "unknown stage 'nope'; registered stages: numbers, total"),
+        (["stage", "run", "all", "-S", "generate.sed=1"], 2, "unknown key 'generate.sed'"),
+        (["stage", "run", "all", "-S", "generate.seed"], 2, "expected key.path=value"),
+        (["stage", "frobnicate"], 2, "No such command"),
+        (["stage", "run", "total"], 2, "missing input(s) datasets/fake/numbers.json"),
+    ],
+)
+def test_bad_usage_exits_2(fake_project, args, code, message):
+    out = bcnav(fake_project, *args)
+    assert out.returncode == code, out.stderr
+    assert message in out.stderr
+
+
+def test_bad_params_fail_before_any_stage_runs(fake_project):
+    (fake_project / "params.yaml").write_text((fake_project / "params.yaml").read_text() + "bogus: 1\n")
+    out = bcnav(fake_project, "stage", "run", "all")
+    assert out.returncode == 2
+    assert f"{fake_project / 'params.yaml'}: unknown key 'bogus'" in out.stderr
+    assert not (fake_project / "stages").exists()
+
+
+def test_stage_input_error_exits_2(fake_project):
+    out = bcnav(fake_project, "stage", "run", "numbers", env={"FAKE_BAD_INPUT": "numbers"})
+    assert out.returncode == 2
+    assert "numbers.json: corrupt input for numbers" in out.stderr
+
+
+def test_internal_failure_exits_1(fake_project):
+    out = bcnav(fake_project, "stage", "run", "numbers", env={"FAKE_FAIL": "numbers"})
+    assert out.returncode == 1
+    assert "RuntimeError: numbers failed half-way" in out.stderr

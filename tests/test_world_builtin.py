@@ -1,0 +1,112 @@
+"""The four built-in worlds match the paper's scenes and are navigable by a Husky."""
+
+import itertools
+
+import numpy as np
+import pytest
+from scipy import ndimage
+
+from bcnav_pipeline.worlds import list_worlds, load_world
+from bcnav_pipeline.worlds.geometry import distance_to_obstacle_m, distance_to_obstacles_m, gap_between_m
+
+SIZES = {
+    "simple_train": (10.0, 12.0),
+    "simple_test": (21.0, 17.0),
+    "urban_train": (62.0, 31.0),
+    "urban_test": (48.0, 21.0),
+}
+# Robot centre must keep this far from any obstacle at spawn points, task starts and goals:
+# the Husky's circumscribed radius (0.60 m) plus 0.4 m.
+MIN_CLEARANCE_M = 1.0
+# Free space for connectivity: inscribed half-width 0.335 m + 0.55 m inflation.
+CONNECT_CLEARANCE_M = 0.885
+MIN_PASSAGE_M = 2.5
+
+
+@pytest.fixture(params=sorted(SIZES))
+def world(request):
+    return load_world(request.param)
+
+
+def test_all_builtin_worlds_listed():
+    assert set(SIZES) <= set(list_worlds())
+
+
+def test_size_labels_and_perimeter(world):
+    assert world.size_xy_m == SIZES[world.name]
+    labels = {o.label for o in world.obstacles}
+    assert "wall" in labels
+    assert world.target_labels and set(world.target_labels) <= labels
+    width, depth = world.size_xy_m
+    walls = [o for o in world.obstacles if o.label == "wall"]
+    edges = np.array([[0.0, depth / 2], [width, depth / 2], [width / 2, 0.0], [width / 2, depth]])
+    assert distance_to_obstacles_m(edges, tuple(walls)).max() < 0.25
+
+
+def test_scene_contents_match_paper(world):
+    labels = {o.label for o in world.obstacles}
+    if world.name.startswith("simple"):
+        assert {"blue_box", "brick_wall", "jersey_barrier"} <= labels
+        assert world.target_labels == ("blue_box",)
+    else:
+        assert {"crate_orange", "crate_red", "building", "lamp_post"} <= labels
+        assert world.target_labels == ("crate_orange",)
+
+
+def test_tasks(world):
+    evals = world.tasks_of_kind("eval")
+    humans = world.tasks_of_kind("human")
+    assert len(evals) == 3
+    assert len(humans) == (3 if world.name.endswith("_train") else 0)
+    pairs = [(t.start_xy_m, t.goal_xy_m) for t in world.tasks.values()]
+    assert len(set(pairs)) == len(pairs), "no task shared"
+    targets = world.target_obstacles()
+    for task_id, task in world.tasks.items():
+        a, b = np.array(task.start_xy_m), np.array(task.goal_xy_m)
+        line = a + np.linspace(0, 1, 400)[:, None] * (b - a)
+        assert distance_to_obstacles_m(line, targets).min() == 0.0, (
+            f"{world.name}.{task_id}: no target obstacle between start and goal"
+        )
+        ends = np.stack([a, b])
+        assert distance_to_obstacles_m(ends, world.obstacles).min() >= MIN_CLEARANCE_M, task_id
+        assert task.start_goal_distance_m() >= 6.0
+
+
+def test_spawn_regions_are_free(world):
+    assert len(world.spawn_regions) >= 4
+    for region in world.spawn_regions:
+        xs = np.linspace(region.min_xy_m[0], region.max_xy_m[0], 15)
+        ys = np.linspace(region.min_xy_m[1], region.max_xy_m[1], 15)
+        pts = np.array(list(itertools.product(xs, ys)))
+        assert distance_to_obstacles_m(pts, world.obstacles).min() >= MIN_CLEARANCE_M, region
+
+
+def test_passages_are_wide_or_closed(world):
+    """Every gap between two obstacles is either closed (< 0.35 m: no robot fits) or at least
+    2.5 m wide, so no narrow passage exists."""
+    narrow = []
+    for a, b in itertools.combinations(world.obstacles, 2):
+        gap = gap_between_m(a, b)
+        if 0.35 <= gap < MIN_PASSAGE_M - 0.02:
+            narrow.append((a.name, b.name, round(gap, 2)))
+    assert not narrow
+
+
+def test_free_space_connects_every_spawn_region_and_task(world):
+    res = 0.1
+    width, depth = world.size_xy_m
+    xs = np.arange(res / 2, width, res)
+    ys = np.arange(res / 2, depth, res)
+    gx, gy = np.meshgrid(xs, ys, indexing="ij")
+    pts = np.stack([gx.ravel(), gy.ravel()], axis=1)
+    free = (distance_to_obstacles_m(pts, world.obstacles) > CONNECT_CLEARANCE_M).reshape(gx.shape)
+    labels, _ = ndimage.label(free)
+
+    def component(xy):
+        i, j = int(xy[0] / res), int(xy[1] / res)
+        return labels[i, j]
+
+    points = [r.min_xy_m for r in world.spawn_regions] + [r.max_xy_m for r in world.spawn_regions]
+    points += [t.start_xy_m for t in world.tasks.values()] + [t.goal_xy_m for t in world.tasks.values()]
+    comps = {component(p) for p in points}
+    assert 0 not in comps and len(comps) == 1, comps
