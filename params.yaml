@@ -90,12 +90,16 @@ train:
     batch_size: 9
     learning_rate: 0.001
     validation_fraction: 0.0
+    max_control_frames_per_epoch: 6000
   finetune:
     epochs: 50
     batch_size: 9
     learning_rate: 0.001
     validation_fraction: 0.0
+    max_control_frames_per_epoch: 6000
   num_threads: 1
+  workers: 2
+  checkpoint_every_epochs: 10
 evaluate:
   trials_per_task: 50
   success_radius_m: 0.8
@@ -107,7 +111,17 @@ evaluate:
   workers: 2
   executor: process
   ray_address: null
+  methods:
+  - bc
+  - bojarski
+  - pfeiffer
+  - planner
+  - bc_pretrain_only
+  - bc_human_only
+  - bc_masked
+  decision_time_s: 4.0
+  path_resample_points: 200
 report:
   alpha: 0.05
   bootstrap_samples: 2000
-  rollouts_per_method_in_map: 3
+  rollouts_per_method_in_map: 1

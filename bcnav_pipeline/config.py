@@ -63,7 +63,29 @@ class SemanticParams(_Section):
     num_segments: int = Field(72, ge=8, description="Segments over 360 deg.")
     camera_hfov_deg: float = Field(120.0, gt=0, le=360, description="Per-camera HFOV [deg].")
     max_range_m: float = Field(10.0, gt=0, description="Maximum visibility range [m].")
-    rays_per_segment: int = Field(3, ge=1, description="Rays cast per segment for occlusion.")
+    rays_per_segment: int = Field(
+        2, ge=1, description="Rays cast per segment (spread over its 5 deg) for occlusion."
+    )
+    camera_mount_height_m: float = Field(
+        0.35, gt=0, description="Height of the four corner cameras above the floor [m]."
+    )
+
+
+class DynamicParams(_Section):
+    """The 'dynamic' motion model: the Husky URDF's four wheels under velocity control."""
+
+    physics_rate_hz: float = Field(240.0, gt=0, description="pybullet physics step rate [Hz].")
+    wheel_radius_m: float = Field(0.17775, gt=0, description="Wheel radius [m] (URDF).")
+    track_width_m: float = Field(
+        1.5,
+        gt=0,
+        description=(
+            "Effective track [m] mapping (v, omega) to wheel speeds. Skid steer slips: the "
+            "URDF's wheels are 0.571 m apart, but 1.5 m makes pybullet's steady-state yaw rate "
+            "match the command (in-place, arcs) within about 20%."
+        ),
+    )
+    wheel_max_torque_nm: float = Field(60.0, gt=0, description="Motor torque limit per wheel [N m].")
 
 
 class SimParams(_Section):
@@ -76,6 +98,7 @@ class SimParams(_Section):
     robot: RobotParams = Field(default_factory=RobotParams)
     lidar: LidarParams = Field(default_factory=LidarParams)
     semantic: SemanticParams = Field(default_factory=SemanticParams)
+    dynamic: DynamicParams = Field(default_factory=DynamicParams)
 
 
 class FeatureParams(_Section):
@@ -122,6 +145,9 @@ class LocalPlannerParams(_Section):
     heading_bias: float = Field(0.3, ge=0, description="Weight of heading error.")
     footprint_padding_m: float = Field(
         0.03, ge=0, description="Clearance kept beyond the footprint's covering circles [m]."
+    )
+    progress_timeout_s: float = Field(
+        3.0, gt=0, description="Blocked when the waypoint got no 5 cm closer for this long [s]."
     )
 
 
@@ -170,6 +196,18 @@ class ScriptedHumanParams(_Section):
     speed_jitter_mps: float = Field(0.08, ge=0, description="Speed noise std [m/s].")
     heading_jitter_rad: float = Field(0.05, ge=0, description="Heading noise std [rad].")
     reaction_lag_s: float = Field(0.3, ge=0, description="Operator reaction lag [s].")
+    lookahead_m: float = Field(
+        1.2, gt=0, description="Pure-pursuit aim distance along the route [m]."
+    )
+    goal_tolerance_m: float = Field(
+        0.3, gt=0, description="A demonstration ends this close to the goal [m]."
+    )
+    max_duration_s: float = Field(
+        300.0, gt=0, description="An attempt that takes longer fails [s]."
+    )
+    max_attempts: int = Field(
+        5, ge=1, description="Attempts (seeds seed, seed+1, ...) before a demo fails."
+    )
 
 
 class IngestParams(_Section):
@@ -179,8 +217,14 @@ class IngestParams(_Section):
         "scripted", description="'scripted' stand-in, or 'recordings' in raw_dir."
     )
     raw_dir: str = Field("datasets/raw", description="Folder of real recordings, per suite.")
-    demos_per_task: int = Field(4, ge=1, description="Demonstrations per task (paper: 4).")
+    demos_per_task: int = Field(
+        4, ge=1, description="Scripted demonstrations per human task of a train world (paper: 4)."
+    )
+    eval_demos_per_task: int = Field(
+        4, ge=0, description="Scripted held-out reference demonstrations per eval task [-]."
+    )
     seed: int = Field(0, ge=0, description="Seed of the scripted stand-in.")
+    workers: int = Field(2, ge=1, description="Processes for scripting and re-simulating demos.")
     max_speed_mps: float = Field(2.0, gt=0, description="Faster recordings are rejected [m/s].")
     max_jump_m: float = Field(0.5, gt=0, description="Larger pose jumps are teleports [m].")
     scripted: ScriptedHumanParams = Field(default_factory=ScriptedHumanParams)
@@ -205,7 +249,17 @@ class TrainPhaseParams(_Section):
     epochs: int = Field(description="Epochs over the training set.", ge=1)
     batch_size: int = Field(9, ge=1, description="Samples per batch (paper: 9).")
     learning_rate: float = Field(1e-3, gt=0, description="Adam learning rate.")
-    validation_fraction: float = Field(0.0, ge=0, lt=1, description="Held-out episode share.")
+    validation_fraction: float = Field(
+        0.0, ge=0, lt=1, description="Share of episodes held out for validation, in [0, 1)."
+    )
+    max_control_frames_per_epoch: int | None = Field(
+        6000,
+        ge=1,
+        description=(
+            "Control-rate baselines only: each epoch trains on a fresh random subset of at most "
+            "this many control frames (null: all). Decision-rate methods always use every sample."
+        ),
+    )
 
 
 class TrainParams(_Section):
@@ -219,6 +273,12 @@ class TrainParams(_Section):
     pretrain: TrainPhaseParams = Field(default_factory=lambda: TrainPhaseParams(epochs=90))
     finetune: TrainPhaseParams = Field(default_factory=lambda: TrainPhaseParams(epochs=50))
     num_threads: int = Field(1, ge=1, description="torch intra-op threads per process.")
+    workers: int = Field(
+        2, ge=1, description="Processes training independent (suite, method, seed) runs at once."
+    )
+    checkpoint_every_epochs: int = Field(
+        10, ge=1, description="Save a resumable checkpoint every this many epochs (and the last)."
+    )
 
 
 class EvaluateParams(_Section):
@@ -234,6 +294,23 @@ class EvaluateParams(_Section):
     workers: int = Field(2, ge=1, description="Processes in the pool.")
     executor: Literal["process", "ray"] = Field("process", description="Where trials run.")
     ray_address: str | None = Field(None, description="Ray cluster address; None starts local.")
+    methods: list[
+        Literal["bc", "bojarski", "pfeiffer", "planner", "bc_pretrain_only", "bc_human_only",
+                "bc_masked"]
+    ] = Field(
+        default_factory=lambda: ["bc", "bojarski", "pfeiffer", "planner", "bc_pretrain_only",
+                                 "bc_human_only", "bc_masked"],
+        description="Methods evaluated: bc (proposed), the baselines, and the extra rows.",
+    )
+    decision_time_s: float = Field(
+        4.0, gt=0,
+        description="Simulated time one decision is worth [s]: the end-to-end baselines get "
+        "max_decisions * decision_time_s of simulated time, and their decision_steps are "
+        "ceil(time_s / decision_time_s).",
+    )
+    path_resample_points: int = Field(
+        200, ge=2, description="Arc-length resampling of rollouts and demos for the MHD."
+    )
 
 
 class ReportParams(_Section):
@@ -241,7 +318,9 @@ class ReportParams(_Section):
 
     alpha: float = Field(0.05, gt=0, lt=1, description="Family-wise significance level.")
     bootstrap_samples: int = Field(2000, ge=100, description="Bootstrap resamples over seeds.")
-    rollouts_per_method_in_map: int = Field(3, ge=0, description="Rollouts drawn per method.")
+    rollouts_per_method_in_map: int = Field(
+        1, ge=0, description="Sample rollouts drawn in the Fig. 3 map per method and task."
+    )
 
 
 class Params(_Section):

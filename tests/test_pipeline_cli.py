@@ -88,3 +88,19 @@ def test_internal_failure_exits_1(fake_project):
     out = bcnav(fake_project, "stage", "run", "numbers", env={"FAKE_FAIL": "numbers"})
     assert out.returncode == 1
     assert "RuntimeError: numbers failed half-way" in out.stderr
+
+
+def test_params_show_and_check(fake_project):
+    out = bcnav(fake_project, "params", "show", "generate.seed", "-S", "generate.seed=7")
+    assert out.returncode == 0 and out.stdout.strip() == "generate.seed: 7"
+    bad = bcnav(fake_project, "params", "check", "-S", "nav.lookahead_m=-1")
+    assert bad.returncode == 2 and "key 'nav.lookahead_m'" in bad.stderr
+
+
+def test_progress_is_off_under_ci(monkeypatch):
+    from bcnav_pipeline.cli import _common
+    from bcnav_pipeline.pipeline import log_progress
+
+    monkeypatch.setenv("CI", "true")
+    assert not _common.interactive()
+    assert _common.progress_factory() is log_progress

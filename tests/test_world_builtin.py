@@ -7,7 +7,7 @@ import pytest
 from scipy import ndimage
 
 from bcnav_pipeline.worlds import list_worlds, load_world
-from bcnav_pipeline.worlds.geometry import distance_to_obstacle_m, distance_to_obstacles_m, gap_between_m
+from bcnav_pipeline.worlds.geometry import closest_points_xy, distance_to_obstacles_m
 
 SIZES = {
     "simple_train": (10.0, 12.0),
@@ -64,11 +64,11 @@ def test_tasks(world):
     for task_id, task in world.tasks.items():
         a, b = np.array(task.start_xy_m), np.array(task.goal_xy_m)
         line = a + np.linspace(0, 1, 400)[:, None] * (b - a)
-        assert distance_to_obstacles_m(line, targets).min() == 0.0, (
+        assert distance_to_obstacles_m(line, targets).min() < 1e-6, (
             f"{world.name}.{task_id}: no target obstacle between start and goal"
         )
         ends = np.stack([a, b])
-        assert distance_to_obstacles_m(ends, world.obstacles).min() >= MIN_CLEARANCE_M, task_id
+        assert distance_to_obstacles_m(ends, world.obstacles).min() >= MIN_CLEARANCE_M - 1e-9, task_id
         assert task.start_goal_distance_m() >= 6.0
 
 
@@ -78,17 +78,20 @@ def test_spawn_regions_are_free(world):
         xs = np.linspace(region.min_xy_m[0], region.max_xy_m[0], 15)
         ys = np.linspace(region.min_xy_m[1], region.max_xy_m[1], 15)
         pts = np.array(list(itertools.product(xs, ys)))
-        assert distance_to_obstacles_m(pts, world.obstacles).min() >= MIN_CLEARANCE_M, region
+        assert distance_to_obstacles_m(pts, world.obstacles).min() >= MIN_CLEARANCE_M - 1e-9, region
 
 
 def test_passages_are_wide_or_closed(world):
-    """Every gap between two obstacles is either closed (< 0.35 m: no robot fits) or at least
-    2.5 m wide, so no narrow passage exists."""
+    """Every open gap between two obstacles is either closed (< 0.35 m: no robot fits) or at
+    least 2.5 m wide, so no narrow passage exists. A gap filled by a third obstacle (e.g. the
+    middle crate of a row) is no passage."""
     narrow = []
     for a, b in itertools.combinations(world.obstacles, 2):
-        gap = gap_between_m(a, b)
+        gap, pa, pb = closest_points_xy(a, b)
         if 0.35 <= gap < MIN_PASSAGE_M - 0.02:
-            narrow.append((a.name, b.name, round(gap, 2)))
+            others = tuple(o for o in world.obstacles if o is not a and o is not b)
+            if distance_to_obstacles_m((pa + pb) / 2, others)[0] > 1e-6:
+                narrow.append((a.name, b.name, round(gap, 2)))
     assert not narrow
 
 

@@ -24,6 +24,7 @@ app = typer.Typer(
 
 SUBCOMMANDS = {
     "stage": "List, inspect and run the pipeline's stages.",
+    "params": "Show or check the effective parameters.",
     "dvc": "Generate or check dvc.yaml.",
     "world": "List and draw the built-in worlds.",
     "dataset": "List, inspect, validate, export and push datasets.",

@@ -15,6 +15,7 @@ Public API::
     recompute_stats(root, write=False) / check_stats(root) -> list[str]
     dataset_content_hash(root) -> str
     validate_dataset(root) -> list[str]
+    stage_provenance(ctx, **facts) -> dict             provenance= for write_dataset in a stage
 
 Importing this package does not import torch or lerobot; the functions that need them import
 them when called.
@@ -23,6 +24,7 @@ them when called.
 from .episode import Episode, EpisodeMetadata, check_episode, task_string
 from .features import FEATURE_UNITS, decision_features, raw_features, train_features
 from .hashing import dataset_content_hash
+from .provenance import stage_provenance
 from .reader import (
     EpisodeRecord,
     load_lerobot,
@@ -54,6 +56,7 @@ __all__ = [
     "read_info",
     "read_provenance",
     "recompute_stats",
+    "stage_provenance",
     "task_string",
     "train_features",
     "validate_dataset",

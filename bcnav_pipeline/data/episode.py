@@ -77,7 +77,7 @@ class EpisodeMetadata:
         }
 
     @classmethod
-    def from_dict(cls, data: dict[str, Any], where: str = "episode") -> "EpisodeMetadata":
+    def from_dict(cls, data: dict[str, Any], where: str = "episode") -> EpisodeMetadata:
         """Build and validate from :meth:`to_dict` output; a missing field is a ``ValueError``."""
         missing = [name for name in EPISODE_METADATA_FIELDS if name not in data]
         if missing:
@@ -115,7 +115,7 @@ class Episode:
         """``T``, the length of the time axis (0 for an episode without frames)."""
         if not self.frames:
             return 0
-        return int(len(next(iter(self.frames.values()))))
+        return len(next(iter(self.frames.values())))
 
 
 def task_string(metadata: EpisodeMetadata) -> str:
@@ -166,9 +166,7 @@ def _cast_feature(value: np.ndarray, ft: dict[str, Any], key: str, where: str) -
     if shape == (1,) and value.ndim == 1:
         value = value.reshape(num_frames, 1)
     if tuple(value.shape[1:]) != shape:
-        raise ValueError(
-            f"{where}: key {key!r} has frame shape {tuple(value.shape[1:])}, expected {shape}"
-        )
+        raise ValueError(f"{where}: key {key!r} has frame shape {tuple(value.shape[1:])}, expected {shape}")
     dtype = np.dtype(ft["dtype"])
     if np.issubdtype(dtype, np.integer):
         if not (np.issubdtype(value.dtype, np.integer) or value.dtype == np.bool_):

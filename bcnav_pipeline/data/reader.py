@@ -130,7 +130,11 @@ def column_to_numpy(column: pa.ChunkedArray | pa.Array, shape: tuple[int, ...]) 
     if isinstance(array.type, pa.ExtensionType):
         array = array.storage
     num_rows = len(array)
-    while pa.types.is_list(array.type) or pa.types.is_fixed_size_list(array.type) or pa.types.is_large_list(array.type):
+    while (
+        pa.types.is_list(array.type)
+        or pa.types.is_fixed_size_list(array.type)
+        or pa.types.is_large_list(array.type)
+    ):
         array = array.flatten()
     values = array.to_numpy(zero_copy_only=False)
     return values.reshape((num_rows, *shape))
@@ -175,7 +179,7 @@ def read_episodes(
     return out
 
 
-def load_lerobot(root: Path, repo_id: str | None = None, **kwargs: Any) -> "LeRobotDataset":
+def load_lerobot(root: Path, repo_id: str | None = None, **kwargs: Any) -> LeRobotDataset:
     """``LeRobotDataset(repo_id, root=root)`` from local files only (never downloads).
 
     ``repo_id`` defaults to the one recorded in ``meta/bcnav.json`` (or ``local/<folder>``).

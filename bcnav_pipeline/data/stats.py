@@ -63,17 +63,14 @@ def load_stored_stats(root: Path) -> Stats:
         raw = json.loads(path.read_text())
     except json.JSONDecodeError as exc:
         raise ValueError(f"{path}: not valid JSON: {exc}") from None
-    return {
-        key: {name: np.asarray(value) for name, value in fields.items()}
-        for key, fields in raw.items()
-    }
+    return {key: {name: np.asarray(value) for name, value in fields.items()} for key, fields in raw.items()}
 
 
 def check_stats(root: Path, rtol: float = 1e-4, atol: float = 1e-5) -> list[str]:
     """Differences between ``meta/stats.json`` and recomputed statistics (empty when they agree).
 
     Each problem names the feature and the statistic, e.g.
-    ``"stats['observation.lidar']['mean']: stored differs from recomputed (max |diff| 0.31)"``.
+    ``"stats['observation.lidar']: stored max, mean differ from recomputed (max |diff| 0.31)"``.
     """
     root = Path(root)
     try:
@@ -87,6 +84,7 @@ def check_stats(root: Path, rtol: float = 1e-4, atol: float = 1e-5) -> list[str]
     for key in sorted(set(stored) - set(fresh)):
         problems.append(f"stats[{key!r}]: in {STATS_FILE} but not a numeric column of the data")
     for key in sorted(set(fresh) & set(stored)):
+        differing, worst = [], 0.0
         for name in sorted(fresh[key]):
             expected = np.asarray(fresh[key][name], dtype=np.float64)
             if name not in stored[key]:
@@ -100,8 +98,11 @@ def check_stats(root: Path, rtol: float = 1e-4, atol: float = 1e-5) -> list[str]
                 continue
             got = got.reshape(expected.shape)
             if not np.allclose(got, expected, rtol=rtol, atol=atol, equal_nan=False):
-                diff = float(np.nanmax(np.abs(got - expected))) if np.isfinite(got).all() else float("nan")
-                problems.append(
-                    f"stats[{key!r}][{name!r}]: stored differs from recomputed (max |diff| {diff:.3g})"
-                )
+                differing.append(name)
+                diff = np.abs(got - expected)
+                worst = max(worst, float(np.nanmax(diff)) if np.isfinite(diff).any() else float("inf"))
+        if differing:
+            problems.append(
+                f"stats[{key!r}]: stored {', '.join(differing)} differ from recomputed (max |diff| {worst:.3g})"
+            )
     return problems

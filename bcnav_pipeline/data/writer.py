@@ -21,7 +21,7 @@ import time
 from collections import Counter
 from collections.abc import Iterable, Iterator
 from dataclasses import dataclass, field
-from datetime import datetime, timezone
+from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
 from unittest import mock
@@ -100,9 +100,7 @@ def write_dataset(
         if key in LEROBOT_DEFAULT_KEYS:
             raise ValueError(f"feature {key!r} is added by LeRobot itself; remove it from the spec")
     episode_list = list(episodes)
-    prepared = [
-        (check_episode(ep, spec, f"episode {i}"), ep) for i, ep in enumerate(episode_list)
-    ]
+    prepared = [(check_episode(ep, spec, f"episode {i}"), ep) for i, ep in enumerate(episode_list)]
     provenance = dict(provenance or {})
     try:
         json.dumps(provenance, allow_nan=False)
@@ -240,7 +238,7 @@ def _write_provenance(root: Path, summary: DatasetSummary, provenance: dict[str,
         "sources": summary.sources,
         "bcnav_version": __version__,
         "lerobot_version": getattr(lerobot, "__version__", "unknown"),
-        "created_at_utc": datetime.now(timezone.utc).isoformat(timespec="seconds"),
+        "created_at_utc": datetime.now(UTC).isoformat(timespec="seconds"),
         "write_seconds": round(summary.write_seconds, 4),
         "provenance": provenance,
     }

@@ -41,7 +41,8 @@ def _ignored(path: Path) -> bool:
     return path.name.startswith((".", "_")) or path.name.upper().startswith("README")
 
 
-def _format_of(path: Path) -> str | None:
+def recording_format(path: Path) -> str | None:
+    """"pose_log", "teleop", "rosbag", or None when ``path`` is no recording."""
     if path.name.endswith(TELEOP_SUFFIX):
         return "teleop"
     if path.is_file() and path.suffix in POSE_LOG_SUFFIXES:
@@ -73,7 +74,7 @@ def discover_recordings(suite_dir: Path) -> list[RecordingFile]:
             for path in sorted(task_dir.iterdir()):
                 if _ignored(path):
                     continue
-                fmt = _format_of(path)
+                fmt = recording_format(path)
                 if fmt is None:
                     raise RecordingError(
                         f"{path}: not a recording (expected .csv, .parquet, .bag or a ROS 2 "

@@ -23,7 +23,7 @@ from __future__ import annotations
 import logging
 import math
 from dataclasses import dataclass, field
-from typing import Any, Literal, Protocol
+from typing import TYPE_CHECKING, Any, Literal, Protocol
 
 import numpy as np
 
@@ -45,6 +45,9 @@ from bcnav_pipeline.features import goal_features
 from bcnav_pipeline.nav.global_planner import NoPathError, lookahead_point
 from bcnav_pipeline.nav.local_planner import drive_to_waypoint
 from bcnav_pipeline.nav.stack import NavStack
+
+if TYPE_CHECKING:
+    from bcnav_pipeline.data.episode import Episode
 
 logger = logging.getLogger(__name__)
 
@@ -163,9 +166,14 @@ def run_planner_demo(
     nav: NavParams,
     actions: ActionParams,
     num_beams: int = 72,
+    rng: np.random.Generator | None = None,
 ) -> DemoResult:
-    """Drive ``sim`` from ``start`` to ``goal_xy`` with the planner demonstrator (module doc)."""
+    """Drive ``sim`` from ``start`` to ``goal_xy`` with the planner demonstrator (module doc).
+
+    ``rng`` is handed to ``sim.scan`` (sensor noise), so an episode depends only on its own
+    seed, not on what the simulator ran before."""
     goal = np.asarray(goal_xy, dtype=np.float64)
+    stack.local_planner.reset()
     sim.set_pose(*start)
     pose = _pose_array(sim.pose)
     velocity = (0.0, 0.0)
@@ -202,7 +210,8 @@ def run_planner_demo(
         frames_before = len(rec)
 
         def step(v: float, w: float, _cls: int = cls) -> tuple[np.ndarray, bool]:
-            rec.add(_pose_array(sim.pose), sim.scan(), goal, v, w, _cls)
+            scan = sim.scan() if rng is None else sim.scan(rng=rng)
+            rec.add(_pose_array(sim.pose), scan, goal, v, w, _cls)
             return _step_parts(sim.step(v, w))
 
         result = drive_to_waypoint(
@@ -230,3 +239,138 @@ def run_planner_demo(
         substitutions=substitutions,
         waypoint_outcomes=waypoint_outcomes,
     )
+
+
+# ---------------------------------------------------------------------------------------------
+# Generation of many seeded demonstrations over a process pool
+# ---------------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class DemoJob:
+    """One seeded demonstration: everything a worker process needs (picklable)."""
+
+    world: str
+    episode_index: int
+    seed: int
+    params: Any  # bcnav_pipeline.config.Params (Any: keeps this module's import light)
+
+
+@dataclass
+class DemoOutcome:
+    """What a worker sends back: the demonstration, or why there is none."""
+
+    job_index: int
+    seed: int
+    world: str
+    start: tuple[float, float, float] | None
+    goal: tuple[float, float] | None
+    result: DemoResult | None
+    failure: str | None  # None on success, else an outcome or "sampling"
+    seconds: float
+
+    @property
+    def success(self) -> bool:
+        return self.failure is None
+
+
+_WORKER_CACHE: dict[str, tuple[Any, NavStack]] = {}
+
+
+def _world_context(world_name: str, params: Any) -> tuple[Any, NavStack]:
+    """The process's simulator and nav stack for a world (built once per process)."""
+    key = world_name
+    if key not in _WORKER_CACHE:
+        from bcnav_pipeline.sim import Simulation  # pybullet only in the worker's path
+        from bcnav_pipeline.worlds.loader import load_world
+
+        world = load_world(world_name)
+        for other in list(_WORKER_CACHE):
+            _WORKER_CACHE.pop(other)[0].close()
+        _WORKER_CACHE[key] = (
+            Simulation(world, params.sim, seed=0),
+            NavStack.build(world, params.nav, params.sim),
+        )
+    return _WORKER_CACHE[key]
+
+
+def run_demo_job(job: DemoJob) -> DemoOutcome:
+    """Sample a start/goal pair from ``job.seed`` and run the planner demonstrator there.
+
+    Everything random comes from ``numpy.random.default_rng(job.seed)``, so the outcome is the
+    same in any process and whatever that process ran before."""
+    import time
+
+    from bcnav_pipeline.nav.sampling import SamplingError, sample_start_goal
+
+    t0 = time.perf_counter()
+    p = job.params
+    sim, stack = _world_context(job.world, p)
+    rng = np.random.default_rng(job.seed)
+    try:
+        pair = sample_start_goal(stack, rng, p.generate.min_start_goal_distance_m)
+    except SamplingError as exc:
+        logger.warning("episode %d: %s", job.episode_index, exc)
+        return DemoOutcome(job.episode_index, job.seed, job.world, None, None, None, "sampling",
+                           time.perf_counter() - t0)
+    result = run_planner_demo(sim, stack, pair.start, pair.goal, p.nav, p.actions,
+                              num_beams=p.sim.lidar.num_beams, rng=rng)
+    failure = None if result.success else result.outcome
+    if result.success and result.num_frames == 0:
+        failure = "empty"
+    return DemoOutcome(job.episode_index, job.seed, job.world, pair.start, pair.goal, result,
+                       failure, time.perf_counter() - t0)
+
+
+def run_demo_jobs(
+    jobs: list[DemoJob],
+    workers: int,
+    on_done: Any = None,
+) -> list[DemoOutcome]:
+    """Run ``jobs`` on ``workers`` processes (in this process for 1) and return the outcomes
+    in job order; ``on_done(outcome)`` is called as each finishes (progress bars)."""
+    outcomes: list[DemoOutcome] = []
+    if workers <= 1 or len(jobs) <= 1:
+        for job in jobs:
+            outcomes.append(run_demo_job(job))
+            if on_done is not None:
+                on_done(outcomes[-1])
+        return outcomes
+    import multiprocessing as mp
+    from concurrent.futures import ProcessPoolExecutor
+
+    with ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("spawn")) as pool:
+        for outcome in pool.map(run_demo_job, jobs, chunksize=1):
+            outcomes.append(outcome)
+            if on_done is not None:
+                on_done(outcome)
+    return sorted(outcomes, key=lambda o: o.job_index)
+
+
+def outcome_to_episode(outcome: DemoOutcome) -> "Episode":
+    """A successful outcome as a raw :class:`~bcnav_pipeline.data.episode.Episode` with the
+    metadata every stage keeps (source ``planner``) and, in ``extra``, the decision frames
+    (``decision_frames``, read by the segment stage), the generation index and a few facts."""
+    from bcnav_pipeline.data.episode import Episode, EpisodeMetadata
+    from bcnav_pipeline.transforms.episodes import DECISION_FRAMES_KEY
+
+    if not outcome.success or outcome.result is None:
+        raise ValueError(f"episode {outcome.job_index} failed ({outcome.failure}); drop it")
+    assert outcome.start is not None and outcome.goal is not None
+    result = outcome.result
+    meta = EpisodeMetadata(
+        world=outcome.world,
+        task_id=None,
+        start=outcome.start,
+        goal=outcome.goal,
+        seed=outcome.seed,
+        source="planner",
+        extra={
+            DECISION_FRAMES_KEY: [int(i) for i in result.decision_frames],
+            "generation_index": outcome.job_index,
+            "num_decisions": len(result.decision_frames),
+            "class_substitutions": result.substitutions,
+            "path_length_m": round(result.path_length_m(), 4),
+        },
+    )
+    return Episode(frames=result.frames, metadata=meta)

@@ -19,6 +19,7 @@ Example::
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass
 from typing import Mapping, Sequence
 
@@ -203,7 +204,9 @@ def welch_t_test(a: ArrayLike, b: ArrayLike) -> tuple[float, float]:
         if diff == 0.0:
             return 0.0, 1.0
         return math.copysign(math.inf, diff), 0.0
-    result = stats.ttest_ind(x, y, equal_var=False)
+    with warnings.catch_warnings():  # one constant sample is fine for Welch's test
+        warnings.simplefilter("ignore", RuntimeWarning)
+        result = stats.ttest_ind(x, y, equal_var=False)
     return float(result.statistic), float(result.pvalue)
 
 

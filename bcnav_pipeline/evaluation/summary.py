@@ -17,6 +17,7 @@ import numpy as np
 import pandas as pd
 
 from bcnav_pipeline.evaluation import methods as Mth
+from bcnav_pipeline.evaluation.trials import WORLD_ROLES
 from bcnav_pipeline.evaluation.metrics import (
     bootstrap_over_seeds,
     compare_against_reference,
@@ -99,7 +100,10 @@ def summarize_trials(
     :func:`bcnav_pipeline.evaluation.trials.validate_trials`)."""
     method_rows: list[dict] = []
     comparison_rows: list[dict] = []
-    for keys, world_group in trials.groupby(GROUP_KEYS, sort=True):
+    role_rank = {role: i for i, role in enumerate(WORLD_ROLES)}
+    groups = sorted(trials.groupby(GROUP_KEYS, sort=True),
+                    key=lambda kv: (kv[0][0], role_rank.get(kv[0][1], 99), kv[0][2]))
+    for keys, world_group in groups:
         base = dict(zip(GROUP_KEYS, keys))
         present = Mth.ordered(set(world_group["method"]))
         for method in present:

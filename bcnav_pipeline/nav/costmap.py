@@ -1,7 +1,8 @@
 """2-D costmap of a world with Nav2-style inflation (nav2_costmap_2d ``InflationLayer``).
 
-Grid layout: ``cost[iy, ix]``; cell ``(ix, iy)`` covers ``[ix*res, (ix+1)*res) x
-[iy*res, (iy+1)*res)`` in the world frame (origin at the world's lower-left corner). Values
+Grid layout: ``cost[iy, ix]``; cell ``(ix, iy)`` covers ``[ox + ix*res, ox + (ix+1)*res) x
+[oy + iy*res, oy + (iy+1)*res)`` in the world frame, ``(ox, oy) = origin_xy_m`` (the world's
+lower-left corner, (0, 0), for a whole-world map; a :meth:`Costmap.window` has its own). Values
 follow Nav2 (uint8):
 
 * ``LETHAL`` (254): a cell touched by an obstacle or the world's outer edge;
@@ -25,6 +26,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 from scipy import ndimage
@@ -45,8 +47,10 @@ class Costmap:
 
     cost: np.ndarray  # (ny, nx) uint8
     clearance_m: np.ndarray  # (ny, nx) float32, conservative distance to the nearest obstacle
+    distance_m: np.ndarray  # (ny, nx) float32, cell centre to nearest lethal cell centre
     resolution_m: float
     size_xy_m: tuple[float, float]
+    origin_xy_m: tuple[float, float] = (0.0, 0.0)
 
     @property
     def shape(self) -> tuple[int, int]:
@@ -56,36 +60,79 @@ class Costmap:
         """Cell indices ``(ix, iy)`` of world points ``(..., 2)``, clipped into the grid."""
         xy = np.asarray(xy_m, dtype=np.float64)
         ny, nx = self.cost.shape
-        ix = np.clip((xy[..., 0] / self.resolution_m).astype(np.int64), 0, nx - 1)
-        iy = np.clip((xy[..., 1] / self.resolution_m).astype(np.int64), 0, ny - 1)
+        ox, oy = self.origin_xy_m
+        ix = np.clip(np.floor((xy[..., 0] - ox) / self.resolution_m).astype(np.int64), 0, nx - 1)
+        iy = np.clip(np.floor((xy[..., 1] - oy) / self.resolution_m).astype(np.int64), 0, ny - 1)
         return ix, iy
 
     def cell_center_m(self, ix: np.ndarray, iy: np.ndarray) -> np.ndarray:
         """World coordinates of cell centres, shape ``(..., 2)`` [m]."""
+        ox, oy = self.origin_xy_m
         return np.stack(
-            [(np.asarray(ix) + 0.5) * self.resolution_m, (np.asarray(iy) + 0.5) * self.resolution_m],
+            [ox + (np.asarray(ix) + 0.5) * self.resolution_m,
+             oy + (np.asarray(iy) + 0.5) * self.resolution_m],
             axis=-1,
         )
+
+    # Fast lookups for the hot path: flat tables with one extra sentinel entry for points off
+    # the map (lethal cost, zero clearance, infinite distance).
+
+    @cached_property
+    def cost_table(self) -> np.ndarray:
+        return np.append(self.cost.ravel(), np.uint8(LETHAL))
+
+    @cached_property
+    def clearance_table(self) -> np.ndarray:
+        return np.append(self.clearance_m.ravel(), np.float32(0.0))
+
+    def flat_index(self, x_m: np.ndarray, y_m: np.ndarray) -> np.ndarray:
+        """Flat cell index of points (any shape); points off the map get the sentinel
+        ``ny * nx`` (index the ``*_table`` arrays with it)."""
+        ny, nx = self.cost.shape
+        inv = 1.0 / self.resolution_m
+        ox, oy = self.origin_xy_m
+        # +1 then -1 turns truncation into floor for the whole range of negative coordinates.
+        ix = ((np.asarray(x_m) - ox) * inv + 1.0).astype(np.int64) - 1
+        iy = ((np.asarray(y_m) - oy) * inv + 1.0).astype(np.int64) - 1
+        valid = (ix.astype(np.uint64) < nx) & (iy.astype(np.uint64) < ny)
+        return np.where(valid, iy * nx + ix, ny * nx)
 
     def cost_at(self, xy_m: np.ndarray) -> np.ndarray:
         """Cost of the cells holding ``xy_m`` ``(..., 2)``; points off the map are lethal."""
         xy = np.asarray(xy_m, dtype=np.float64)
         ix, iy = self.cell_of(xy)
         cost = self.cost[iy, ix]
-        return np.where(self._inside(xy), cost, LETHAL).astype(np.uint8)
+        return np.where(self.contains(xy), cost, LETHAL).astype(np.uint8)
 
     def clearance_at(self, xy_m: np.ndarray) -> np.ndarray:
         """Conservative obstacle clearance at ``xy_m`` ``(..., 2)`` [m]; 0 off the map."""
         xy = np.asarray(xy_m, dtype=np.float64)
         ix, iy = self.cell_of(xy)
-        return np.where(self._inside(xy), self.clearance_m[iy, ix], 0.0)
+        return np.where(self.contains(xy), self.clearance_m[iy, ix], 0.0)
 
-    def _inside(self, xy: np.ndarray) -> np.ndarray:
+    def contains(self, xy: np.ndarray) -> np.ndarray:
+        """True for points ``(..., 2)`` on the map."""
+        ox, oy = self.origin_xy_m
         return (
-            (xy[..., 0] >= 0.0)
-            & (xy[..., 1] >= 0.0)
-            & (xy[..., 0] < self.size_xy_m[0])
-            & (xy[..., 1] < self.size_xy_m[1])
+            (xy[..., 0] >= ox)
+            & (xy[..., 1] >= oy)
+            & (xy[..., 0] < ox + self.size_xy_m[0])
+            & (xy[..., 1] < oy + self.size_xy_m[1])
+        )
+
+    def window(self, lo_xy_m: np.ndarray, hi_xy_m: np.ndarray) -> "Costmap":
+        """The sub-costmap of whole cells covering ``[lo, hi]`` (clipped to the map)."""
+        ny, nx = self.cost.shape
+        ix0, iy0 = self.cell_of(np.asarray(lo_xy_m, dtype=np.float64))
+        ix1, iy1 = self.cell_of(np.asarray(hi_xy_m, dtype=np.float64))
+        ix0, iy0, ix1, iy1 = int(ix0), int(iy0), int(ix1) + 1, int(iy1) + 1
+        res = self.resolution_m
+        ox, oy = self.origin_xy_m
+        sl = (slice(iy0, iy1), slice(ix0, ix1))
+        return Costmap(
+            cost=self.cost[sl], clearance_m=self.clearance_m[sl], distance_m=self.distance_m[sl],
+            resolution_m=res, size_xy_m=((ix1 - ix0) * res, (iy1 - iy0) * res),
+            origin_xy_m=(ox + ix0 * res, oy + iy0 * res),
         )
 
 
@@ -191,4 +238,10 @@ def build_costmap(
         )
         cost = np.maximum(cost, semantic)
     clearance_m = np.maximum(distance_m - math.sqrt(2.0) * res_m, 0.0).astype(np.float32)
-    return Costmap(cost=cost, clearance_m=clearance_m, resolution_m=res_m, size_xy_m=world.size_xy_m)
+    return Costmap(
+        cost=cost,
+        clearance_m=clearance_m,
+        distance_m=np.minimum(distance_m, np.finfo(np.float32).max).astype(np.float32),
+        resolution_m=res_m,
+        size_xy_m=world.size_xy_m,
+    )

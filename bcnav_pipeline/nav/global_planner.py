@@ -12,7 +12,10 @@ built from the same world with the same inflation (:func:`~bcnav_pipeline.nav.co
 build_costmap` with ``resolution_m``), so the plan respects the Nav2 cost semantics.
 
 Edge cost between neighbouring cells a, b: ``length_m * (1 + cost_weight * (c_a + c_b) /
-(2 * 252))``; cells with cost >= ``INSCRIBED`` are not traversable. Pure numpy/scipy, no I/O.
+(2 * 252))``; cells with cost >= ``INSCRIBED``, or nearer than ``min_clearance_m`` to an
+obstacle, are not traversable. ``min_clearance_m`` lets the stack keep the global plan out of
+gaps the local planner's footprint check would refuse (see :class:`~bcnav_pipeline.nav.stack.
+NavStack`). Pure numpy/scipy, no I/O.
 """
 
 from __future__ import annotations
@@ -42,13 +45,17 @@ class GlobalPlanner:
 
     costmap: Costmap
     cost_weight: float = 3.0
+    min_clearance_m: float = 0.0
     _graph: sp.csr_matrix = field(init=False, repr=False)
     _goal_cell: int | None = field(default=None, init=False, repr=False)
     _potential: np.ndarray | None = field(default=None, init=False, repr=False)
     _predecessors: np.ndarray | None = field(default=None, init=False, repr=False)
+    _potential_table: np.ndarray | None = field(default=None, init=False, repr=False)
 
     def __post_init__(self) -> None:
-        self._traversable = self.costmap.cost < INSCRIBED
+        self._traversable = (self.costmap.cost < INSCRIBED) & (
+            self.costmap.distance_m >= self.min_clearance_m
+        )
         self._graph = self._build_graph()
 
     def _build_graph(self) -> sp.csr_matrix:
@@ -83,12 +90,28 @@ class GlobalPlanner:
             self._graph, directed=False, indices=goal_cell, return_predecessors=True
         )
         self._goal_cell, self._potential, self._predecessors = goal_cell, potential, predecessors
+        self._potential_table = None
 
     def cost_to_go(self, xy_m: np.ndarray) -> float:
         """Potential [weighted m] of the cell holding ``xy_m`` (inf where unreachable)."""
+        return float(self.potential_at(np.asarray(xy_m, dtype=np.float64)))
+
+    def potential_at(self, xy_m: np.ndarray) -> np.ndarray:
+        """Potential of the cells holding points ``(..., 2)``; inf off the map or unreachable."""
         if self._potential is None:
             raise RuntimeError("set_goal() first")
-        return float(self._potential[self._flat(xy_m)])
+        xy = np.asarray(xy_m, dtype=np.float64)
+        return self.potential_table[self.costmap.flat_index(xy[..., 0], xy[..., 1])]
+
+    @property
+    def potential_table(self) -> np.ndarray:
+        """The potential per flat cell index plus a trailing inf for points off the map
+        (index it with :meth:`Costmap.flat_index`)."""
+        if self._potential is None:
+            raise RuntimeError("set_goal() first")
+        if self._potential_table is None:
+            self._potential_table = np.append(self._potential, np.inf)
+        return self._potential_table
 
     def plan(
         self, start_xy_m: np.ndarray, goal_xy_m: np.ndarray, snap_radius_m: float = 0.5
@@ -137,8 +160,11 @@ class GlobalPlanner:
 
 def lookahead_point(path_xy_m: np.ndarray, position_xy_m: np.ndarray, lookahead_m: float
                     ) -> np.ndarray:
-    """The first plan point at least ``lookahead_m`` (Euclidean) from ``position_xy_m``; the
-    plan's last point (the goal) when none is that far (paper §3.4.1, Fig. 2B)."""
-    dist = np.hypot(*(np.asarray(path_xy_m) - np.asarray(position_xy_m)[:2]).T)
-    far = np.flatnonzero(dist >= lookahead_m)
-    return np.asarray(path_xy_m[far[0]] if len(far) else path_xy_m[-1], dtype=np.float64)
+    """The first plan point, after the one nearest to ``position_xy_m``, at least
+    ``lookahead_m`` (Euclidean) from it; the plan's last point (the goal) when none is that
+    far (paper §3.4.1, Fig. 2B)."""
+    path = np.asarray(path_xy_m, dtype=np.float64)
+    dist = np.hypot(*(path - np.asarray(position_xy_m, dtype=np.float64)[:2]).T)
+    nearest = int(np.argmin(dist))
+    far = np.flatnonzero(dist[nearest:] >= lookahead_m)
+    return path[nearest + far[0]] if len(far) else path[-1]

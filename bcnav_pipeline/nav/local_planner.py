@@ -27,12 +27,15 @@ import numpy as np
 from bcnav_pipeline.config import LocalPlannerParams, RobotParams
 from bcnav_pipeline.nav.costmap import Costmap
 from bcnav_pipeline.nav.footprint import Footprint
+from bcnav_pipeline.nav.global_planner import GlobalPlanner
 
 Status = Literal["driving", "reached", "blocked"]
 Outcome = Literal["reached", "blocked", "timed_out", "collided", "stopped"]
 
 _ROLLOUT_DT_S = 0.1
 _STUCK_SPEED = 1e-3
+_GOAL_MAP_MARGIN_M = 2.0
+_PROGRESS_M = 0.05
 
 
 @dataclass(frozen=True)
@@ -53,8 +56,14 @@ class DWAPlanner:
         params: LocalPlannerParams,
         robot: RobotParams,
         control_dt_s: float,
+        goal_costmap: Costmap | None = None,
+        cost_weight: float = 3.0,
     ) -> None:
         self.costmap = costmap
+        self.goal_costmap = goal_costmap
+        self.cost_weight = cost_weight
+        self._goal_map: GlobalPlanner | None = None
+        self._goal_map_for: tuple[float, float] | None = None
         self.params = params
         self.robot = robot
         self.control_dt_s = control_dt_s
@@ -71,10 +80,14 @@ class DWAPlanner:
     def footprint_clearance_m(self, poses: np.ndarray) -> np.ndarray:
         """Smallest covering-circle clearance of poses ``(..., 3)`` [m]."""
         poses = np.asarray(poses, dtype=np.float64)
-        x, y, yaw = poses[..., 0:1], poses[..., 1:2], poses[..., 2:3]
-        cx = x + np.cos(yaw) * self._offsets
-        cy = y + np.sin(yaw) * self._offsets
-        return self.costmap.clearance_at(np.stack([cx, cy], axis=-1)).min(axis=-1)
+        return self._circle_clearance(poses[..., 0], poses[..., 1], poses[..., 2]).min(axis=-1)
+
+    def _circle_clearance(self, x: np.ndarray, y: np.ndarray, yaw: np.ndarray) -> np.ndarray:
+        """Clearance of each covering circle, shape ``(..., n_circles)`` [m]."""
+        off = self._offsets
+        cx = x[..., None] + np.cos(yaw)[..., None] * off
+        cy = y[..., None] + np.sin(yaw)[..., None] * off
+        return self.costmap.clearance_table[self.costmap.flat_index(cx, cy)]
 
     def is_pose_free(self, pose: np.ndarray) -> bool:
         """True where the footprint at ``pose`` keeps the required clearance."""
@@ -100,14 +113,41 @@ class DWAPlanner:
         t = self._t_s[None, :]
         th = th0 + w * t
         straight = np.abs(w) < 1e-6
-        w_safe = np.where(straight, 1.0, w)
-        x_arc = x0 + v / w_safe * (np.sin(th) - math.sin(th0))
-        y_arc = y0 - v / w_safe * (np.cos(th) - math.cos(th0))
-        x_lin = x0 + v * t * math.cos(th0)
-        y_lin = y0 + v * t * math.sin(th0)
-        x = np.where(straight, x_lin, x_arc)
-        y = np.where(straight, y_lin, y_arc)
-        return np.stack([x, y, th], axis=-1)
+        r = v / np.where(straight, 1.0, w)
+        s0, c0 = math.sin(th0), math.cos(th0)
+        x = np.where(straight, x0 + v * t * c0, x0 + r * (np.sin(th) - s0))
+        y = np.where(straight, y0 + v * t * s0, y0 - r * (np.cos(th) - c0))
+        return np.stack([x, y, np.broadcast_to(th, x.shape)], axis=-1)
+
+    def reset(self) -> None:
+        """Forget the cached goal map (start of an episode: results then depend only on the
+        episode's own inputs, whatever ran before in this process)."""
+        self._goal_map = None
+        self._goal_map_for = None
+
+    # -- goal distance ----------------------------------------------------------------------
+
+    def _goal_distance_m(self, pose: np.ndarray, goal: np.ndarray, xy: np.ndarray) -> np.ndarray:
+        """Distance to ``goal`` from points ``(..., 2)``: the obstacle-aware grid potential of a
+        window around robot and goal (base_local_planner's goal map) when a ``goal_costmap``
+        is set and the goal cell is reachable, else Euclidean."""
+        euclid = np.hypot(goal[0] - xy[..., 0], goal[1] - xy[..., 1])
+        if self.goal_costmap is None:
+            return euclid
+        key = (float(goal[0]), float(goal[1]))
+        if self._goal_map_for != key:
+            lo = np.minimum(pose[:2], goal) - _GOAL_MAP_MARGIN_M
+            hi = np.maximum(pose[:2], goal) + _GOAL_MAP_MARGIN_M
+            window = self.goal_costmap.window(lo, hi)
+            self._goal_map = GlobalPlanner(window, cost_weight=self.cost_weight)
+            self._goal_map.set_goal(goal)
+            self._goal_map_for = key
+        assert self._goal_map is not None
+        pot = self._goal_map.potential_at(xy)
+        if not np.isfinite(pot).any():
+            return euclid
+        # Unreachable cells: keep them ordered by Euclidean distance, behind every reachable one.
+        return np.where(np.isfinite(pot), pot, 1e3 + euclid)
 
     # -- control ----------------------------------------------------------------------------
 
@@ -122,7 +162,9 @@ class DWAPlanner:
             return LocalCommand(0.0, 0.0, "reached")
         v, w = self._window(*velocity)
         traj = self.rollout(pose, v, w)
-        clearance = self.footprint_clearance_m(traj).min(axis=1)
+        tx, ty, tyaw = traj[..., 0], traj[..., 1], traj[..., 2]
+        cm = self.costmap
+        clearance = self._circle_clearance(tx, ty, tyaw).min(axis=(1, 2))
         now_clearance = float(self.footprint_clearance_m(pose))
         # Moves that keep the required clearance are admissible; so, when the robot already
         # brushes an obstacle, are moves that do not bring it any closer (escape).
@@ -131,20 +173,17 @@ class DWAPlanner:
         if not admissible.any():
             return LocalCommand(0.0, 0.0, "blocked")
         p = self.params
-        end = traj[:, -1, :]
-        to_goal = goal[None, :] - end[:, :2]
-        dist_m = np.hypot(to_goal[:, 0], to_goal[:, 1])
+        goal_dist = self._goal_distance_m(pose, goal, traj[..., :2])
+        dist_m = goal_dist[:, -1]
         # The closest approach along the arc counts too, so slowing down near the waypoint
         # is not penalised for the overshoot of a constant-velocity rollout.
-        along = np.hypot(goal[0] - traj[..., 0], goal[1] - traj[..., 1]).min(axis=1)
-        heading_err = np.abs(
-            np.arctan2(np.sin(np.arctan2(to_goal[:, 1], to_goal[:, 0]) - end[:, 2]),
-                       np.cos(np.arctan2(to_goal[:, 1], to_goal[:, 0]) - end[:, 2]))
-        )
+        along = np.hypot(goal[0] - tx, goal[1] - ty).min(axis=1)
+        bearing = np.arctan2(goal[1] - ty[:, -1], goal[0] - tx[:, -1]) - tyaw[:, -1]
+        heading_err = np.abs(np.arctan2(np.sin(bearing), np.cos(bearing)))
         heading_err = np.where(along <= p.goal_tolerance_m, 0.0, heading_err)
-        obstacle = self.costmap.cost_at(traj[..., :2]).max(axis=1).astype(np.float64)
+        obstacle = cm.cost_table[cm.flat_index(tx, ty)].max(axis=1).astype(np.float64)
         score = (
-            p.path_distance_bias * np.minimum(dist_m, along + p.goal_tolerance_m)
+            p.path_distance_bias * np.minimum(dist_m, goal_dist.min(axis=1) + p.goal_tolerance_m)
             + p.heading_bias * heading_err
             + p.obstacle_cost_bias * obstacle
         )
@@ -178,18 +217,27 @@ def drive_to_waypoint(
     blocked_patience_ticks: int = 5,
 ) -> FollowResult:
     """Drive with ``planner`` until the waypoint is reached, the robot is blocked for
-    ``blocked_patience_ticks`` consecutive ticks, ``timeout_s`` elapses, ``step`` reports a
+    ``blocked_patience_ticks`` consecutive ticks or makes no progress towards the waypoint for
+    ``progress_timeout_s`` (both ``blocked``), ``timeout_s`` elapses, ``step`` reports a
     collision, or ``stop(pose)`` says so (e.g. the final goal is within tolerance).
 
     ``step(v, omega)`` applies one control period and returns ``(pose, collided)``; it is where
     the caller records frames. ``velocity`` is the currently executed ``(v, omega)``.
     """
     pose = np.asarray(pose, dtype=np.float64)
+    goal = np.asarray(waypoint_xy_m, dtype=np.float64)[:2]
     max_ticks = int(math.ceil(planner.params.timeout_s / planner.control_dt_s))
+    patience_ticks = int(math.ceil(planner.params.progress_timeout_s / planner.control_dt_s))
     blocked = 0
+    best_m, best_tick = math.inf, 0
     for tick in range(max_ticks):
         if stop is not None and stop(pose):
             return FollowResult("stopped", pose, velocity, tick)
+        dist_m = math.hypot(goal[0] - pose[0], goal[1] - pose[1])
+        if dist_m < best_m - _PROGRESS_M:
+            best_m, best_tick = dist_m, tick
+        elif tick - best_tick >= patience_ticks:
+            return FollowResult("blocked", pose, velocity, tick)
         cmd = planner.command(pose, velocity, waypoint_xy_m)
         if cmd.status == "reached":
             return FollowResult("reached", pose, velocity, tick)

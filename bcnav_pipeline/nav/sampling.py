@@ -30,7 +30,9 @@ def sample_start_goal(
     """A start pose and a goal drawn uniformly from the world's spawn regions (a region picked
     with probability proportional to its area), at least ``min_distance_m`` apart, both with
     ``clearance_m`` to every obstacle (default: the footprint's circumscribed radius plus the
-    local planner's padding, so any heading is collision-free) and joined by a global plan.
+    local planner's padding, so any heading is collision-free), with room for the local
+    planner's footprint check to turn the robot in place at the start, and joined by a global
+    plan.
 
     Deterministic for a given ``rng`` state. Raises SamplingError after ``max_attempts``.
     """
@@ -56,6 +58,8 @@ def sample_start_goal(
             continue
         if min(stack.costmap.clearance_at(np.stack([start, goal]))) < clearance_m:
             continue
+        if not _can_turn_in_place(stack, start):
+            continue
         stack.global_planner.set_goal(goal)
         if not math.isfinite(stack.global_planner.cost_to_go(start)):
             continue
@@ -66,3 +70,10 @@ def sample_start_goal(
         f"no start/goal pair at least {min_distance_m} m apart with {clearance_m:.2f} m "
         f"clearance in world {stack.world.name!r} after {max_attempts} attempts"
     )
+
+
+def _can_turn_in_place(stack: NavStack, xy: np.ndarray, num_headings: int = 36) -> bool:
+    yaws = np.linspace(-math.pi, math.pi, num_headings, endpoint=False)
+    poses = np.column_stack([np.full(num_headings, xy[0]), np.full(num_headings, xy[1]), yaws])
+    planner = stack.local_planner
+    return bool((planner.footprint_clearance_m(poses) >= planner.required_clearance_m).all())

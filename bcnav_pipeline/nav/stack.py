@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 from bcnav_pipeline.config import NavParams, SimParams
@@ -39,10 +40,24 @@ class NavStack:
             semantic_extra_inflation_m=semantic_extra_inflation_m,
             resolution_m=nav.global_planner.resolution_m,
         )
+        local = DWAPlanner(
+            costmap, nav.local, sim.robot, 1.0 / sim.control_rate_hz,
+            goal_costmap=planning, cost_weight=nav.global_planner.cost_weight,
+        )
+        # The plan keeps out of gaps the local planner's footprint check refuses: sideways the
+        # covering circles need ``required_clearance`` beyond the conservative lookup margin.
+        min_clearance_m = (
+            local.required_clearance_m
+            + math.sqrt(2.0) * nav.costmap.resolution_m
+            + nav.global_planner.resolution_m / 2.0
+        )
         return cls(
             world=world,
             costmap=costmap,
             planning_costmap=planning,
-            global_planner=GlobalPlanner(planning, cost_weight=nav.global_planner.cost_weight),
-            local_planner=DWAPlanner(costmap, nav.local, sim.robot, 1.0 / sim.control_rate_hz),
+            global_planner=GlobalPlanner(
+                planning, cost_weight=nav.global_planner.cost_weight,
+                min_clearance_m=min_clearance_m,
+            ),
+            local_planner=local,
         )

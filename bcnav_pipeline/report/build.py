@@ -96,14 +96,14 @@ class ReportArtifacts:
 
 
 def _clean(value: Any) -> Any:
-    """JSON-safe scalars: NaN/inf -> None, numpy -> Python, floats rounded to 10 digits."""
+    """JSON-safe scalars: NaN/inf -> None, numpy -> Python, floats to 12 significant digits."""
     if isinstance(value, (bool, np.bool_)):
         return bool(value)
     if isinstance(value, (int, np.integer)):
         return int(value)
     if isinstance(value, (float, np.floating)):
         v = float(value)
-        return round(v, 10) if math.isfinite(v) else None
+        return float(f"{v:.12g}") if math.isfinite(v) else None
     return value
 
 

@@ -43,7 +43,7 @@ def method_color(method: str) -> str:
 
 
 def _rc() -> dict:
-    return {"svg.hashsalt": "bcnav", "font.size": 9, "axes.spines.top": False,
+    return {"svg.hashsalt": "bcnav", "svg.fonttype": "none", "font.size": 9, "axes.spines.top": False,
             "axes.spines.right": False}
 
 

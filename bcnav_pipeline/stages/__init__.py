@@ -4,4 +4,13 @@ A module here defines ``STAGE`` (a :class:`bcnav_pipeline.pipeline.Stage`). Addi
 adding a module and its name below; the runner itself does not change.
 """
 
-STAGE_MODULES: list[str] = []
+STAGE_MODULES: list[str] = [
+    "generate_planner_demos",
+    "ingest_human_demos",
+    "segment",
+    "augment",
+    "pretrain",
+    "finetune",
+    "evaluate",
+    "report",
+]

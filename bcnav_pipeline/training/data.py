@@ -58,7 +58,7 @@ def table_from_frames(episodes_frames: Iterable[Mapping[str, Any]]) -> FrameTabl
         if length == 0:
             continue
         for key, value in frames.items():
-            chunks.setdefault(key, []).append(torch.from_numpy(np.ascontiguousarray(value)))
+            chunks.setdefault(key, []).append(torch.from_numpy(np.array(value, order="C")))
         ids.append(torch.full((length,), index, dtype=torch.int64))
     if not ids:
         raise TrainingDataError("no frames: the dataset has no (non-empty) episodes")

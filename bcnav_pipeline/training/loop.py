@@ -14,10 +14,11 @@ costs more than the arithmetic).
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import logging
 import time
-from typing import Callable, Iterable, Protocol, Sequence
+from typing import Callable, Iterable, Iterator, Protocol, Sequence
 
 import torch
 from torch import nn
@@ -81,6 +82,17 @@ class EpochRecord:
 
 MetricsFn = Callable[[torch.Tensor, torch.Tensor], dict[str, torch.Tensor]]
 EpochCallback = Callable[[EpochRecord, torch.optim.Optimizer], None]
+
+
+@contextlib.contextmanager
+def _onednn_off() -> Iterator[None]:
+    """oneDNN off for the loop (``torch.backends.mkldnn.flags`` would also warn about TF32)."""
+    previous = torch.backends.mkldnn.enabled
+    torch.backends.mkldnn.enabled = False
+    try:
+        yield
+    finally:
+        torch.backends.mkldnn.enabled = previous
 
 
 def epoch_seed(seed: int, epoch: int) -> int:
@@ -174,7 +186,7 @@ def fit(
     if optimizer is None:
         optimizer = make_optimizer(policy, settings.learning_rate)
     records: list[EpochRecord] = []
-    with torch.backends.mkldnn.flags(enabled=False):
+    with _onednn_off():
         for epoch in range(start_epoch, settings.epochs):
             started = time.perf_counter()
             seed = epoch_seed(settings.seed, epoch)

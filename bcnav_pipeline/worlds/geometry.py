@@ -87,15 +87,24 @@ def _outline_points(obstacle: Obstacle, step_m: float) -> np.ndarray:
     )
 
 
+def closest_points_xy(a: Obstacle, b: Obstacle, step_m: float = 0.02
+                      ) -> tuple[float, np.ndarray, np.ndarray]:
+    """Approximate footprint-to-footprint gap [m] (0 when touching or overlapping) and the two
+    outline points realising it, accurate to about ``step_m`` (outline sampling)."""
+    pa, pb = _outline_points(a, step_m), _outline_points(b, step_m)
+    da, db = distance_to_obstacle_m(pa, b), distance_to_obstacle_m(pb, a)
+    if da.min() <= db.min():
+        near_a = pa[int(np.argmin(da))]
+        near_b = pb[int(np.argmin(np.hypot(*(pb - near_a).T)))]
+        return float(da.min()), near_a, near_b
+    near_b = pb[int(np.argmin(db))]
+    near_a = pa[int(np.argmin(np.hypot(*(pa - near_b).T)))]
+    return float(db.min()), near_a, near_b
+
+
 def gap_between_m(a: Obstacle, b: Obstacle, step_m: float = 0.02) -> float:
-    """Approximate footprint-to-footprint gap [m] (0 when touching or overlapping), accurate to
-    about ``step_m``: the smaller of the two outline-sampled point-to-footprint distances."""
-    return float(
-        min(
-            distance_to_obstacle_m(_outline_points(a, step_m), b).min(),
-            distance_to_obstacle_m(_outline_points(b, step_m), a).min(),
-        )
-    )
+    """Approximate footprint-to-footprint gap [m] (0 when touching or overlapping)."""
+    return closest_points_xy(a, b, step_m)[0]
 
 
 @dataclass(frozen=True)

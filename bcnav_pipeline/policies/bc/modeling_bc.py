@@ -6,26 +6,7 @@ import torch
 from torch import nn
 
 from bcnav_pipeline.policies.bc.configuration_bc import BCConfig
-
-
-def conv_branch(config: BCConfig) -> nn.Sequential:
-    """Conv1d (circular padding) -> ReLU -> MaxPool1d -> Dropout -> Flatten.
-
-    Input ``(B, m, num_segments)``; output ``(B, conv_units * num_segments / pool_size)``.
-    """
-    return nn.Sequential(
-        nn.Conv1d(
-            config.stack_size,
-            config.conv_units,
-            config.kernel_size,
-            padding=config.kernel_size // 2,
-            padding_mode="circular",
-        ),
-        nn.ReLU(),
-        nn.MaxPool1d(config.pool_size),
-        nn.Dropout(config.dropout),
-        nn.Flatten(),
-    )
+from bcnav_pipeline.policies.layers import FastDropout, FastMaxPool1d
 
 
 class BCModel(nn.Module):
@@ -34,13 +15,29 @@ class BCModel(nn.Module):
     ``forward(lidar (B, m, 72), semantic (B, m, 72), bearing (B, m, 20), distance (B, m))``
     returns logits ``(B, 9)``; softmax gives the class scores, and the training loss is the
     categorical cross-entropy of paper Eq. 1.
+
+    The lidar branch and the semantic branch (each Conv1d(m -> 64, circular padding) -> ReLU ->
+    MaxPool -> Dropout -> Flatten) run as *one* grouped convolution with ``groups=2``: output
+    channels 0..63 are the lidar branch (they see only the lidar channels), 64..127 the semantic
+    branch. This is exactly two separate branches (same weights, same outputs, the flattened
+    lidar features first), computed with half the kernel calls.
     """
 
     def __init__(self, config: BCConfig) -> None:
         super().__init__()
         self.config = config
-        self.lidar_branch = conv_branch(config)
-        self.semantic_branch = conv_branch(config)
+        self.conv = nn.Conv1d(
+            2 * config.stack_size,
+            2 * config.conv_units,
+            config.kernel_size,
+            padding=config.kernel_size // 2,
+            padding_mode="circular",
+            groups=2,
+        )
+        self.relu = nn.ReLU()
+        self.pool = FastMaxPool1d(config.pool_size)
+        self.dropout = FastDropout(config.dropout)
+        self.flatten = nn.Flatten()
         self.head = nn.Linear(self.feature_size(config), config.num_classes)
 
     @staticmethod
@@ -48,6 +45,11 @@ class BCModel(nn.Module):
         """Width of the concatenated vector that enters the dense layer."""
         conv = config.conv_units * (config.num_segments // config.pool_size)
         return 2 * conv + config.stack_size * config.bearing_bins + config.stack_size
+
+    def branches(self, lidar: torch.Tensor, semantic: torch.Tensor) -> torch.Tensor:
+        """Both conv branches: ``(B, 2 * conv_units * num_segments / pool_size)``."""
+        x = torch.cat((lidar, semantic), dim=1)
+        return self.flatten(self.dropout(self.relu(self.pool(self.conv(x)))))
 
     def forward(
         self,
@@ -57,13 +59,7 @@ class BCModel(nn.Module):
         distance: torch.Tensor,
     ) -> torch.Tensor:
         features = torch.cat(
-            (
-                self.lidar_branch(lidar),
-                self.semantic_branch(semantic),
-                bearing.flatten(1),
-                distance.flatten(1),
-            ),
-            dim=1,
+            (self.branches(lidar, semantic), bearing.flatten(1), distance.flatten(1)), dim=1
         )
         return self.head(features)
 

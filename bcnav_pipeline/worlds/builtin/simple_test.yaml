@@ -17,7 +17,7 @@ obstacles:
   - {name: brick_wall_south, label: brick_wall, center_xy_m: [10.5, 2.5], size_xy_m: [0.3, 4.6], height_m: 1.2}
   - {name: jersey_nw, label: jersey_barrier, center_xy_m: [3.2, 12.5], size_xy_m: [0.6, 2.0], height_m: 0.8}
   - {name: jersey_se, label: jersey_barrier, center_xy_m: [17.8, 4.5], size_xy_m: [0.6, 2.0], height_m: 0.8}
-  - {name: jersey_ne, label: jersey_barrier, center_xy_m: [17.5, 13.0], size_xy_m: [2.0, 0.6], yaw_rad: 0.6, height_m: 0.8}
+  - {name: jersey_ne, label: jersey_barrier, center_xy_m: [17.0, 13.0], size_xy_m: [2.0, 0.6], yaw_rad: 0.6, height_m: 0.8}
   - {name: jersey_sw, label: jersey_barrier, center_xy_m: [4.0, 4.0], size_xy_m: [2.0, 0.6], yaw_rad: -0.6, height_m: 0.8}
 tasks:
   eval_1: {kind: eval, start_xy_m: [2.0, 8.5], start_yaw_rad: 0.0, goal_xy_m: [19.0, 8.5]}

@@ -15,7 +15,7 @@ obstacles:
   - {name: blue_box, label: blue_box, center_xy_m: [5.0, 6.0], size_xy_m: [2.4, 2.0], height_m: 1.5}
   - {name: brick_wall_south, label: brick_wall, center_xy_m: [3.0, 1.2], size_xy_m: [0.3, 2.0], height_m: 1.2}
   - {name: brick_wall_north, label: brick_wall, center_xy_m: [7.0, 10.8], size_xy_m: [0.3, 2.0], height_m: 1.2}
-  - {name: jersey_west, label: jersey_barrier, center_xy_m: [1.0, 9.3], size_xy_m: [1.6, 0.6], height_m: 0.8}
+  - {name: jersey_west, label: jersey_barrier, center_xy_m: [0.9, 8.8], size_xy_m: [1.4, 0.6], height_m: 0.8}
   - {name: jersey_east, label: jersey_barrier, center_xy_m: [9.0, 3.0], size_xy_m: [1.6, 0.6], height_m: 0.8}
 tasks:
   human_1: {kind: human, start_xy_m: [5.0, 1.5], start_yaw_rad: 1.5708, goal_xy_m: [5.0, 10.5]}

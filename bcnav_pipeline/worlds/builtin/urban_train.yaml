@@ -55,7 +55,7 @@ tasks:
   human_3: {kind: human, start_xy_m: [20.0, 11.0], start_yaw_rad: 1.5708, goal_xy_m: [20.0, 19.8]}
   eval_1: {kind: eval, start_xy_m: [5.0, 16.5], start_yaw_rad: 0.0, goal_xy_m: [15.5, 14.0]}
   eval_2: {kind: eval, start_xy_m: [36.0, 20.0], start_yaw_rad: -0.8, goal_xy_m: [44.5, 11.0]}
-  eval_3: {kind: eval, start_xy_m: [56.0, 13.0], start_yaw_rad: 3.1416, goal_xy_m: [45.0, 18.0]}
+  eval_3: {kind: eval, start_xy_m: [46.0, 14.0], start_yaw_rad: 3.1416, goal_xy_m: [34.0, 17.5]}
 spawn_regions:
   - {min_xy_m: [2.0, 10.5], max_xy_m: [8.0, 20.0]}
   - {min_xy_m: [12.0, 11.0], max_xy_m: [17.5, 20.0]}

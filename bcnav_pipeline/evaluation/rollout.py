@@ -1,0 +1,219 @@
+"""One evaluation trial in the simulator (paper §4.1, §4.3).
+
+Waypoint methods (``bc`` and its variants, ``planner``): at each decision, scan (with the
+trial's sensor noise), push the state on the m=2 stack, choose a waypoint class, and let the DWA
+local planner drive to it (:func:`run_waypoint_trial`). End-to-end baselines send ``(v, omega)``
+every control tick (:func:`run_velocity_trial`). Success: within ``success_radius_m`` of the
+goal. Failure: a collision, or more than ``max_decisions`` decisions; the baselines get the same
+simulated time, ``max_decisions * decision_time_s``.
+
+Seeding (:func:`trial_rngs`): the start jitter and the sensor-noise stream of trial k depend only
+on (evaluation seed, world, task, k), never on the method, so every method faces the same
+starts and noise. The simulator is anything with ``set_pose / pose / step / scan`` (no pybullet
+import here).
+"""
+
+from __future__ import annotations
+
+import math
+import zlib
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from bcnav_pipeline.actions import class_to_world_waypoint
+from bcnav_pipeline.config import ActionParams, EvaluateParams, FeatureParams
+from bcnav_pipeline.evaluation.controllers import VelocityController, WaypointChooser
+from bcnav_pipeline.features import State, StateStack, goal_features
+from bcnav_pipeline.nav.local_planner import drive_to_waypoint
+from bcnav_pipeline.nav.stack import NavStack
+from bcnav_pipeline.worlds import Task, World
+from bcnav_pipeline.worlds.geometry import distance_to_obstacles_m
+
+MAX_START_RESAMPLES = 20
+
+
+@dataclass(frozen=True)
+class RolloutSettings:
+    """The evaluation protocol for one trial (from params)."""
+
+    success_radius_m: float
+    max_decisions: int
+    decision_time_s: float
+    lidar_noise_std_m: float
+    control_dt_s: float
+    actions: ActionParams
+    features: FeatureParams
+
+    @classmethod
+    def from_params(cls, params: Any) -> "RolloutSettings":
+        ev: EvaluateParams = params.evaluate
+        return cls(
+            success_radius_m=ev.success_radius_m,
+            max_decisions=ev.max_decisions,
+            decision_time_s=ev.decision_time_s,
+            lidar_noise_std_m=ev.lidar_noise_std_m,
+            control_dt_s=1.0 / params.sim.control_rate_hz,
+            actions=params.actions,
+            features=params.features,
+        )
+
+    @property
+    def time_budget_s(self) -> float:
+        """The end-to-end baselines' simulated-time budget [s]."""
+        return self.max_decisions * self.decision_time_s
+
+
+@dataclass
+class TrialOutcome:
+    """What happened in one trial; ``poses`` (T, 3) at the control rate, start included,
+    ``commands`` (T-1, 2) the (v, omega) sent."""
+
+    success: bool
+    collided: bool
+    timed_out: bool
+    decision_steps: int
+    time_s: float
+    poses: np.ndarray
+    commands: np.ndarray
+    extra: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def path_length_m(self) -> float:
+        xy = self.poses[:, :2]
+        return float(np.hypot(*np.diff(xy, axis=0).T).sum()) if len(xy) > 1 else 0.0
+
+
+def _stable_hash(text: str) -> int:
+    return zlib.crc32(text.encode("utf-8"))
+
+
+def trial_rngs(eval_seed: int, world: str, task_id: str, trial: int
+               ) -> tuple[np.random.Generator, np.random.Generator]:
+    """(start-jitter rng, sensor-noise rng) of trial ``trial`` of a task; independent of the
+    method and the training seed."""
+    seq = np.random.SeedSequence([eval_seed, _stable_hash(world), _stable_hash(task_id), trial])
+    start_seq, noise_seq = seq.spawn(2)
+    return np.random.default_rng(start_seq), np.random.default_rng(noise_seq)
+
+
+def jittered_start(task: Task, ev: EvaluateParams, rng: np.random.Generator,
+                   is_free: Any) -> tuple[float, float, float]:
+    """The task's start pose plus Gaussian jitter (``start_jitter_m``, ``start_yaw_jitter_rad``),
+    redrawn until ``is_free(pose)``; the nominal start after ``MAX_START_RESAMPLES`` tries."""
+    x0, y0 = task.start_xy_m
+    for _ in range(MAX_START_RESAMPLES):
+        dx, dy = rng.normal(0.0, ev.start_jitter_m, 2) if ev.start_jitter_m > 0 else (0.0, 0.0)
+        dyaw = rng.normal(0.0, ev.start_yaw_jitter_rad) if ev.start_yaw_jitter_rad > 0 else 0.0
+        pose = (x0 + float(dx), y0 + float(dy), task.start_yaw_rad + float(dyaw))
+        if is_free(np.array(pose)):
+            return pose
+    return (x0, y0, task.start_yaw_rad)
+
+
+def min_target_clearance_m(world: World, poses: np.ndarray) -> float:
+    """Minimum distance from the robot centre to a target-labelled obstacle's surface [m]
+    along the trajectory (inf when the world has none)."""
+    targets = world.target_obstacles()
+    if not targets or len(poses) == 0:
+        return math.inf
+    return float(distance_to_obstacles_m(poses[:, :2], targets).min())
+
+
+def _pose(sim: Any) -> np.ndarray:
+    return np.asarray(sim.pose, dtype=np.float64).reshape(3)
+
+
+def run_waypoint_trial(
+    sim: Any,
+    stack: NavStack,
+    chooser: WaypointChooser,
+    start: tuple[float, float, float],
+    goal_xy: np.ndarray,
+    settings: RolloutSettings,
+    noise_rng: np.random.Generator,
+) -> TrialOutcome:
+    """A trial of a waypoint method: decisions until success, collision or the budget."""
+    goal = np.asarray(goal_xy, dtype=np.float64)
+    sim.set_pose(*start)
+    pose = _pose(sim)
+    poses, commands = [pose.copy()], []
+    states = StateStack.from_params(settings.features)
+    chooser.reset()
+    velocity = (0.0, 0.0)
+    classes: list[int] = []
+
+    def at_goal(p: np.ndarray) -> bool:
+        return math.hypot(goal[0] - p[0], goal[1] - p[1]) <= settings.success_radius_m
+
+    def step(v: float, w: float) -> tuple[np.ndarray, bool]:
+        result = sim.step(v, w)
+        p = np.asarray(result.pose, dtype=np.float64)
+        poses.append(p.copy())
+        commands.append((v, w))
+        return p, bool(result.collided)
+
+    collided = False
+    decisions = 0
+    while decisions < settings.max_decisions and not at_goal(pose):
+        scan = sim.scan(lidar_noise_std_m=settings.lidar_noise_std_m, rng=noise_rng)
+        bearing, distance = goal_features(pose, goal)
+        stacked = states.push(State(scan.lidar_m, scan.semantic, bearing, distance))
+        cls = int(chooser.choose(stacked, pose, goal))
+        classes.append(cls)
+        decisions += 1
+        waypoint = class_to_world_waypoint(cls, pose, settings.actions)
+        result = drive_to_waypoint(stack.local_planner, waypoint, pose, velocity, step,
+                                   stop=at_goal)
+        pose, velocity = np.asarray(result.pose, dtype=np.float64), result.velocity
+        if result.outcome == "collided":
+            collided = True
+            break
+    success = not collided and at_goal(pose)
+    return TrialOutcome(
+        success=success, collided=collided, timed_out=not success and not collided,
+        decision_steps=decisions, time_s=len(commands) * settings.control_dt_s,
+        poses=np.asarray(poses), commands=np.asarray(commands, dtype=np.float64).reshape(-1, 2),
+        extra={"classes": classes},
+    )
+
+
+def run_velocity_trial(
+    sim: Any,
+    controller: VelocityController,
+    start: tuple[float, float, float],
+    goal_xy: np.ndarray,
+    settings: RolloutSettings,
+    noise_rng: np.random.Generator,
+) -> TrialOutcome:
+    """A trial of an end-to-end baseline: one command per control tick until success,
+    collision or the simulated-time budget."""
+    goal = np.asarray(goal_xy, dtype=np.float64)
+    sim.set_pose(*start)
+    pose = _pose(sim)
+    poses, commands = [pose.copy()], []
+    controller.reset()
+    max_ticks = int(math.ceil(settings.time_budget_s / settings.control_dt_s - 1e-9))
+    collided = False
+    for _ in range(max_ticks):
+        if math.hypot(goal[0] - pose[0], goal[1] - pose[1]) <= settings.success_radius_m:
+            break
+        scan = sim.scan(lidar_noise_std_m=settings.lidar_noise_std_m, rng=noise_rng)
+        v, w = controller.command(scan.lidar_m, scan.semantic, pose, goal)
+        result = sim.step(v, w)
+        pose = np.asarray(result.pose, dtype=np.float64)
+        poses.append(pose.copy())
+        commands.append((v, w))
+        if result.collided:
+            collided = True
+            break
+    success = not collided and math.hypot(goal[0] - pose[0], goal[1] - pose[1]) <= \
+        settings.success_radius_m
+    time_s = len(commands) * settings.control_dt_s
+    return TrialOutcome(
+        success=success, collided=collided, timed_out=not success and not collided,
+        decision_steps=int(math.ceil(time_s / settings.decision_time_s - 1e-9)),
+        time_s=time_s, poses=np.asarray(poses),
+        commands=np.asarray(commands, dtype=np.float64).reshape(-1, 2),
+    )

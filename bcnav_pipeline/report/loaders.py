@@ -1,0 +1,127 @@
+"""Reading what the report shows from a project folder (the I/O half of the report; the
+algorithm half, :mod:`bcnav_pipeline.report.build`, never touches files).
+
+Problems with an input raise ``ValueError`` naming the file and the problem.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from bcnav_pipeline.config import Params
+from bcnav_pipeline.constants import OBS_STATE
+from bcnav_pipeline.evaluation.trials import validate_trials
+
+logger = logging.getLogger(__name__)
+
+DATASET_NAMES = ("planner_raw", "human_raw", "human_eval_raw", "planner_segments",
+                 "human_segments", "planner_train", "human_train", "eval_rollouts")
+
+
+def trials_path(suite: str) -> str:
+    """Where ``evaluate`` writes a suite's trials table (relative to the project root)."""
+    return f"stages/evaluate/{suite}/trials.parquet"
+
+
+def human_eval_path(suite: str) -> str:
+    return f"datasets/{suite}/human_eval_raw"
+
+
+def load_trials(path: Path) -> pd.DataFrame:
+    """A trials parquet file, validated (see :mod:`bcnav_pipeline.evaluation.trials`)."""
+    try:
+        df = pd.read_parquet(path)
+    except (OSError, ValueError) as exc:
+        raise ValueError(f"{path}: cannot read the trials table: {exc}") from None
+    return validate_trials(df, source=str(path))
+
+
+def load_human_demos(dataset_root: Path) -> dict[tuple[str, str], list[np.ndarray]]:
+    """(world, task_id) -> xy paths (T, 2) [m] of every episode in a LeRobot dataset (the
+    ``observation.state`` x, y columns), episodes in dataset order."""
+    from bcnav_pipeline.data.reader import read_episodes
+
+    demos: dict[tuple[str, str], list[np.ndarray]] = {}
+    for episode in read_episodes(Path(dataset_root), keys=[OBS_STATE]):
+        meta = episode.metadata
+        if meta.task_id is None:
+            continue
+        xy = np.asarray(episode.frames[OBS_STATE], dtype=np.float64)[:, :2]
+        if len(xy) >= 2:
+            demos.setdefault((meta.world, meta.task_id), []).append(xy)
+    return demos
+
+
+def dataset_summaries(root: Path, suites: list[str]) -> list[dict[str, Any]]:
+    """One row per LeRobot dataset under ``datasets/<suite>/``: episodes, frames, fps and the
+    making stage (from ``meta/bcnav.json``). Missing datasets are left out."""
+    from bcnav_pipeline.data.reader import read_info, read_provenance
+
+    rows = []
+    for suite in suites:
+        for name in DATASET_NAMES:
+            path = Path(root) / "datasets" / suite / name
+            if not (path / "meta" / "info.json").is_file():
+                continue
+            try:
+                info = read_info(path)
+                prov = read_provenance(path)
+            except ValueError as exc:
+                logger.warning("dataset summary skipped: %s", exc)
+                continue
+            rows.append({
+                "suite": suite,
+                "dataset": name,
+                "episodes": int(info.get("total_episodes", 0)),
+                "frames": int(info.get("total_frames", 0)),
+                "fps": info.get("fps"),
+                "stage": str(prov.get("stage", "")),
+            })
+    return rows
+
+
+def stage_runs(root: Path, exclude: tuple[str, ...] = ("report",)) -> dict[str, dict[str, Any]]:
+    """Stage name -> ``stages/<stage>/run.json`` for every stage that has run."""
+    runs = {}
+    for path in sorted((Path(root) / "stages").glob("*/run.json")):
+        name = path.parent.name
+        if name in exclude:
+            continue
+        try:
+            runs[name] = json.loads(path.read_text())
+        except json.JSONDecodeError:
+            logger.warning("%s: not valid JSON; left out of the report", path)
+    return runs
+
+
+def protocol(params: Params) -> dict[str, Any]:
+    """The evaluation protocol facts the report states."""
+    ev = params.evaluate
+    return {
+        "success_radius_m": ev.success_radius_m,
+        "max_decisions": ev.max_decisions,
+        "decision_time_s": ev.decision_time_s,
+        "baseline_time_budget_s": ev.max_decisions * ev.decision_time_s,
+        "trials_per_task": ev.trials_per_task,
+        "training_seeds": list(params.train.seeds),
+        "evaluation_seed": ev.seed,
+        "start_jitter_m": ev.start_jitter_m,
+        "lidar_noise_std_m": ev.lidar_noise_std_m,
+    }
+
+
+def provenance(root: Path) -> dict[str, Any]:
+    """Git SHA (and whether the tree was dirty), package versions."""
+    from bcnav_pipeline.pipeline import git_dirty, git_sha, package_versions
+
+    return {
+        "git_sha": git_sha(Path(root)) or "unknown (not a git checkout or no commit)",
+        "git_dirty": git_dirty(Path(root)),
+        "packages": {k: v or "not installed" for k, v in package_versions().items()},
+    }

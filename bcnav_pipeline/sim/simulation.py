@@ -1,0 +1,171 @@
+"""One simulated world with a Husky-sized robot in its own pybullet DIRECT client."""
+
+from __future__ import annotations
+
+import logging
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import pybullet as p
+
+from bcnav_pipeline.config import SimParams
+from bcnav_pipeline.sim.robot import PARK_Z_M, HuskyDriver, create_footprint_box
+from bcnav_pipeline.sim.scene import SHADOW_Z_M, WORLD_GROUP, build_scene, yaw_quaternion
+from bcnav_pipeline.sim.sensors import RayCaster, Scan, build_ray_layout
+from bcnav_pipeline.worlds.geometry import FootprintCollisionChecker
+from bcnav_pipeline.worlds.model import World
+
+log = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True)
+class StepResult:
+    pose: np.ndarray  # (3,) x [m], y [m], yaw [rad] after the step
+    collided: bool  # the step ran into an obstacle (kinematic: the pose was not advanced)
+
+
+def _wrap(angle_rad: float) -> float:
+    return math.atan2(math.sin(angle_rad), math.cos(angle_rad))
+
+
+class Simulation:
+    """A world, a robot and its sensors. Use as a context manager or call :meth:`close`.
+
+    Motion models (``params.motion_model``):
+
+    * ``kinematic`` (default): exact unicycle integration over one control period with (v, omega)
+      clipped to the robot's limits, then a 2-D footprint collision test against every obstacle
+      footprint (:class:`FootprintCollisionChecker`). A colliding step leaves the pose where it
+      was and reports ``collided=True``.
+    * ``dynamic``: the ``husky/husky.urdf`` from pybullet_data on a ground plane, four wheels
+      under velocity control, ``physics_rate_hz / control_rate_hz`` physics steps per control
+      period; ``collided`` is any contact between the Husky and an obstacle during the period.
+    """
+
+    def __init__(self, world: World, params: SimParams, seed: int | None = None) -> None:
+        self.world = world
+        self.params = params
+        self.rng = np.random.default_rng(seed)
+        self.dt_s = 1.0 / params.control_rate_hz
+        self.client_id = p.connect(p.DIRECT)
+        self._closed = False
+        self.scene = build_scene(world, self.client_id)
+        self._obstacle_ids = set(self.scene.body_ids)
+        self._solid_ids = set(self.scene.solid_body_ids)
+        robot = params.robot
+        self.checker = FootprintCollisionChecker.for_world(world, robot.length_m, robot.width_m)
+        self._footprint_box = create_footprint_box(robot, self.client_id)
+        self._husky: HuskyDriver | None = None
+        if params.motion_model == "dynamic":
+            self._husky = HuskyDriver(params.dynamic, params.control_rate_hz, self.client_id)
+        self._caster = RayCaster(
+            build_ray_layout(params.lidar, params.semantic, robot), params.lidar.max_range_m
+        )
+        self._pose = (0.0, 0.0, 0.0)
+        log.debug("simulation of %s in client %d (%s)", world.name, self.client_id,
+                  params.motion_model)
+
+    # -- pose -------------------------------------------------------------------------------
+
+    def set_pose(self, x_m: float, y_m: float, yaw_rad: float) -> None:
+        """Teleport the robot (at rest) to a pose in the world frame."""
+        self._pose = (float(x_m), float(y_m), _wrap(float(yaw_rad)))
+        if self._husky is not None:
+            self._husky.set_pose(*self._pose)
+
+    @property
+    def pose(self) -> np.ndarray:
+        """(3,) x [m], y [m], yaw [rad] in (-pi, pi]."""
+        return np.array(self._pose)
+
+    # -- motion -----------------------------------------------------------------------------
+
+    def step(self, v_mps: float, omega_radps: float) -> StepResult:
+        """Advance one control period (1 / control_rate_hz) with commanded (v, omega)."""
+        if self._husky is not None:
+            collided = self._husky.step(float(v_mps), float(omega_radps), self._obstacle_ids)
+            self._pose = self._husky.pose()
+            return StepResult(np.array(self._pose), collided)
+        robot = self.params.robot
+        v = min(max(float(v_mps), -robot.max_reverse_speed_mps), robot.max_speed_mps)
+        w = min(max(float(omega_radps), -robot.max_yaw_rate_radps), robot.max_yaw_rate_radps)
+        x, y, yaw = self._pose
+        dt = self.dt_s
+        if abs(w) < 1e-9:
+            nx, ny, nyaw = x + v * dt * math.cos(yaw), y + v * dt * math.sin(yaw), yaw
+        else:
+            nyaw = yaw + w * dt
+            r = v / w
+            nx = x + r * (math.sin(nyaw) - math.sin(yaw))
+            ny = y - r * (math.cos(nyaw) - math.cos(yaw))
+            nyaw = _wrap(nyaw)
+        if self.checker.collides(nx, ny, nyaw):
+            return StepResult(np.array(self._pose), True)
+        self._pose = (nx, ny, nyaw)
+        return StepResult(np.array(self._pose), False)
+
+    def in_collision(self, pose: np.ndarray | None = None, method: str = "geometric") -> bool:
+        """Does the robot footprint at ``pose`` (default: the current pose) touch any obstacle
+        or wall? ``method='pybullet'`` asks pybullet's narrow phase with a Husky-sized box
+        instead of the 2-D test (slower; the two agree away from contact within ~1 cm)."""
+        x, y, yaw = self._pose if pose is None else (float(v) for v in pose)
+        if method == "geometric":
+            return self.checker.collides(x, y, yaw)
+        if method != "pybullet":
+            raise ValueError(f"unknown collision method {method!r}; use 'geometric' or 'pybullet'")
+        return self._pybullet_collides(x, y, yaw)
+
+    def _pybullet_collides(self, x: float, y: float, yaw: float) -> bool:
+        cid, box = self.client_id, self._footprint_box
+        half_h = self.params.robot.height_m / 2.0
+        p.resetBasePositionAndOrientation(box, [x, y, SHADOW_Z_M + half_h + 0.01],
+                                          yaw_quaternion(yaw), physicsClientId=cid)
+        try:
+            lo, hi = p.getAABB(box, physicsClientId=cid)
+            nearby = p.getOverlappingObjects(lo, hi, physicsClientId=cid) or ()
+            for body, _link in nearby:
+                if body in self._solid_ids and p.getClosestPoints(
+                    box, body, 0.0, physicsClientId=cid
+                ):
+                    return True
+            return False
+        finally:
+            p.resetBasePositionAndOrientation(box, [0, 0, PARK_Z_M], [0, 0, 0, 1],
+                                              physicsClientId=cid)
+
+    # -- sensing ----------------------------------------------------------------------------
+
+    def scan(self, lidar_noise_std_m: float | None = None,
+             rng: np.random.Generator | None = None) -> Scan:
+        """Lidar and semantic vector at the current pose, from one ``rayTestBatch`` call.
+
+        ``lidar_noise_std_m`` defaults to ``params.lidar.noise_std_m``; Gaussian noise is added
+        to beams that hit something (misses read exactly the max range), then clipped to
+        ``[0, max_range]``. ``rng`` defaults to the simulation's own seeded generator.
+        """
+        noise = self.params.lidar.noise_std_m if lidar_noise_std_m is None else lidar_noise_std_m
+        starts, ends = self._caster.endpoints(*self._pose)
+        hits = p.rayTestBatch(starts, ends, collisionFilterMask=WORLD_GROUP,
+                              physicsClientId=self.client_id)
+        return self._caster.readout(hits, self.scene.is_target_lut, noise,
+                                    rng if rng is not None else self.rng)
+
+    # -- lifetime ---------------------------------------------------------------------------
+
+    def close(self) -> None:
+        if not self._closed:
+            p.disconnect(physicsClientId=self.client_id)
+            self._closed = True
+
+    def __enter__(self) -> "Simulation":
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def __del__(self) -> None:
+        try:
+            self.close()
+        except Exception:  # interpreter shutdown: pybullet may already be gone
+            pass

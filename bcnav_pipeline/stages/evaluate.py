@@ -1,0 +1,89 @@
+"""Stage ``evaluate``: every method on the 6 held-out tasks of each suite (3 in the train world,
+3 in the test world), ``evaluate.trials_per_task`` seeded trials each, for every training seed
+-> ``stages/evaluate/<suite>/trials.parquet`` and ``datasets/<suite>/eval_rollouts`` (LeRobot,
+one episode per trial). Work runs on a process pool (``evaluate.workers``) or on Ray
+(``evaluate.executor: ray``, ``evaluate.ray_address``).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from bcnav_pipeline.config import Params
+from bcnav_pipeline.data import write_dataset
+from bcnav_pipeline.evaluation.episodes import ROLLOUT_FEATURES, rollout_episode
+from bcnav_pipeline.evaluation.jobs import checkpoint_dir, evaluable_methods, plan_jobs, run_jobs
+from bcnav_pipeline.evaluation.metrics import average_demonstration
+from bcnav_pipeline.evaluation.trials import trials_frame
+from bcnav_pipeline.pipeline import Stage, StageContext, StageInputError
+from bcnav_pipeline.report.loaders import human_eval_path, load_human_demos, trials_path
+
+NAME = "evaluate"
+
+
+def _rollouts_path(suite: str) -> str:
+    return f"datasets/{suite}/eval_rollouts"
+
+
+def _inputs(params: Params) -> list[str]:
+    paths = []
+    for suite in params.suites:
+        paths.append(human_eval_path(suite))
+        for method in evaluable_methods(params):
+            for seed in params.train.seeds:
+                rel = checkpoint_dir(method, suite, seed)
+                if rel is not None and rel not in paths:
+                    paths.append(rel)
+    return paths
+
+
+def _outputs(params: Params) -> list[str]:
+    return [p for suite in params.suites for p in (trials_path(suite), _rollouts_path(suite))]
+
+
+def run(ctx: StageContext) -> None:
+    """Roll out every method on the held-out tasks; write trials and rollout datasets."""
+    p = ctx.params
+    ev = p.evaluate
+    references: dict[tuple[str, str], np.ndarray] = {}
+    for suite in p.suites:
+        try:
+            demos = load_human_demos(ctx.input_path(human_eval_path(suite)))
+        except ValueError as exc:
+            raise StageInputError(str(exc)) from None
+        for key, paths in demos.items():
+            references[key] = average_demonstration(paths, ev.path_resample_points)
+    jobs = plan_jobs(p, references, lambda rel: str(ctx.input_path(rel)))
+    missing = sorted({(j.world, j.task_id) for j in jobs} - set(references))
+    if missing:
+        ctx.record("tasks_without_human_demos", [f"{w}/{t}" for w, t in missing])
+    ctx.record_seed("evaluate", ev.seed)
+    ctx.record_seed("training_seeds", list(p.train.seeds))
+    with ctx.progress("evaluation jobs", total=len(jobs)) as bar:
+        results = run_jobs(jobs, executor=ev.executor, workers=ev.workers,
+                           ray_address=ev.ray_address, on_done=lambda _job: bar.advance())
+    fps = int(round(p.sim.control_rate_hz))
+    for suite in p.suites:
+        rollouts = [r for job, rs in zip(jobs, results) if job.suite == suite for r in rs]
+        table = trials_frame([r.record for r in rollouts])
+        table.to_parquet(ctx.output_path(trials_path(suite)), index=False)
+        write_dataset(ctx.output_path(_rollouts_path(suite)), f"bcnav/{suite}_eval_rollouts",
+                      fps, ROLLOUT_FEATURES, [rollout_episode(r) for r in rollouts],
+                      provenance={"stage": NAME, "suite": suite})
+        ctx.record(f"{suite}.trials", int(len(table)))
+        ctx.record(f"{suite}.success_rate", {
+            m: float(g["success"].mean()) for m, g in table.groupby("method", sort=True)})
+        ctx.record(f"{suite}.decision_steps", int(table["decision_steps"].sum()))
+
+
+STAGE = Stage(
+    name=NAME,
+    params=("suites", "sim", "nav", "features", "actions", "evaluate", "train.seeds",
+            "train.methods"),
+    inputs=_inputs,
+    outputs=_outputs,
+    code=("bcnav_pipeline.evaluation", "bcnav_pipeline.sim", "bcnav_pipeline.nav",
+          "bcnav_pipeline.policies", "bcnav_pipeline.features", "bcnav_pipeline.actions",
+          "bcnav_pipeline.worlds", "bcnav_pipeline.demos.planner"),
+    run=run,
+)

@@ -1,0 +1,30 @@
+"""Stage ``finetune``: the human update (paper §3.4.2), plus the ``bc_human_only`` ablation.
+
+Each pretrained method starts from ``stages/pretrain/<suite>/<method>/seed-<k>/`` and trains on
+``datasets/<suite>/human_train`` (bc) or ``human_raw`` (baselines); ``bc_human_only`` trains the
+bc model from scratch on ``human_train`` with the same schedule ->
+``stages/finetune/<suite>/<method>/seed-<k>/``.
+"""
+
+from __future__ import annotations
+
+from bcnav_pipeline.pipeline import Stage, StageContext
+from bcnav_pipeline.training.phases import phase_inputs, phase_outputs
+from bcnav_pipeline.training.stage_run import run_phase
+
+PHASE = "finetune"
+
+
+def run(ctx: StageContext) -> None:
+    """Fine-tune every method on human data, for each suite and seed."""
+    run_phase(ctx, PHASE)
+
+
+STAGE = Stage(
+    name="finetune",
+    params=("suites", "train", "features", "actions", "sim.lidar", "sim.robot"),
+    inputs=lambda p: phase_inputs(p, PHASE),
+    outputs=lambda p: phase_outputs(p, PHASE),
+    code=("bcnav_pipeline.policies", "bcnav_pipeline.training"),
+    run=run,
+)

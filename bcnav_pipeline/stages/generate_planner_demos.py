@@ -1,0 +1,82 @@
+"""Stage generate_planner_demos: D_nav, planner demonstrations at the control rate (paper
+§3.4.1, §4.2).
+
+For each suite, ``generate.episodes_per_suite`` seeded random start/goal pairs in the suite's
+train world (episode k uses seed ``generate.seed + k``), driven by the planner demonstrator
+(:mod:`bcnav_pipeline.demos.planner`) over ``generate.workers`` processes. Successful episodes
+are written, in episode order, to ``datasets/<suite>/planner_raw``; failed ones are dropped and
+counted in ``run.json`` (``<suite>.dropped``, by reason). Same seed, same bytes, whatever the
+number of workers.
+"""
+
+from __future__ import annotations
+
+import time
+from collections import Counter
+
+from bcnav_pipeline.config import Params
+from bcnav_pipeline.data.features import raw_features
+from bcnav_pipeline.data.writer import write_dataset
+from bcnav_pipeline.demos.planner import DemoJob, outcome_to_episode, run_demo_jobs
+from bcnav_pipeline.pipeline import Stage, StageContext, StageError
+
+NAME = "generate_planner_demos"
+
+
+def _outputs(params: Params) -> list[str]:
+    return [f"datasets/{suite}/planner_raw" for suite in params.suites]
+
+
+def run(ctx: StageContext) -> None:
+    """Planner demonstrations per suite -> datasets/<suite>/planner_raw."""
+    p = ctx.params
+    gen = p.generate
+    workers = max(1, min(gen.workers, gen.episodes_per_suite))
+    ctx.record_seed("generate", gen.seed)
+    ctx.record("workers", workers)
+    for suite_name, suite in p.suites.items():
+        jobs = [
+            DemoJob(world=suite.train_world, episode_index=k, seed=gen.seed + k, params=p)
+            for k in range(gen.episodes_per_suite)
+        ]
+        t0 = time.perf_counter()
+        with ctx.progress(f"{suite_name}: planner demos", total=len(jobs)) as bar:
+            outcomes = run_demo_jobs(jobs, workers, on_done=lambda _o: bar.advance())
+        seconds = time.perf_counter() - t0
+        kept = [o for o in outcomes if o.success]
+        dropped = Counter(o.failure for o in outcomes if not o.success)
+        if not kept:
+            raise StageError(
+                f"{suite_name}: all {len(jobs)} planner demonstrations in {suite.train_world} "
+                f"failed ({dict(dropped)})"
+            )
+        summary = write_dataset(
+            ctx.output_path(f"datasets/{suite_name}/planner_raw"),
+            f"bcnav/{suite_name}_planner_raw",
+            round(p.sim.control_rate_hz),
+            raw_features(p.sim.lidar.num_beams),
+            [outcome_to_episode(o) for o in kept],
+            provenance={"stage": NAME, "suite": suite_name, "world": suite.train_world,
+                        "seed": gen.seed, "episodes_requested": len(jobs)},
+        )
+        ctx.record(f"{suite_name}.world", suite.train_world)
+        ctx.record(f"{suite_name}.episodes_requested", len(jobs))
+        ctx.record(f"{suite_name}.episodes_kept", len(kept))
+        ctx.record(f"{suite_name}.episodes_dropped", len(jobs) - len(kept))
+        ctx.record(f"{suite_name}.dropped", dict(sorted(dropped.items())))
+        ctx.record(f"{suite_name}.dropped_seeds", [o.seed for o in outcomes if not o.success])
+        ctx.record(f"{suite_name}.frames", summary.num_frames)
+        ctx.record(f"{suite_name}.generate_s", round(seconds, 3))
+        ctx.record(f"{suite_name}.episodes_per_s", round(len(jobs) / seconds, 3))
+
+
+STAGE = Stage(
+    name=NAME,
+    params=("suites", "sim", "actions", "nav", "generate"),
+    inputs=lambda p: [],
+    outputs=_outputs,
+    code=("bcnav_pipeline.sim", "bcnav_pipeline.nav", "bcnav_pipeline.demos.planner",
+          "bcnav_pipeline.actions", "bcnav_pipeline.features", "bcnav_pipeline.worlds",
+          "bcnav_pipeline.data"),
+    run=run,
+)

@@ -1,0 +1,29 @@
+"""Stage ``pretrain``: every pretrained method on the planner demonstrations (paper §3.4.1).
+
+``bc`` trains on ``datasets/<suite>/planner_train`` (decision samples), the end-to-end baselines
+on ``datasets/<suite>/planner_raw`` (control frames) ->
+``stages/pretrain/<suite>/<method>/seed-<k>/`` (checkpoint + ``log.csv``).
+"""
+
+from __future__ import annotations
+
+from bcnav_pipeline.pipeline import Stage, StageContext
+from bcnav_pipeline.training.phases import phase_inputs, phase_outputs
+from bcnav_pipeline.training.stage_run import run_phase
+
+PHASE = "pretrain"
+
+
+def run(ctx: StageContext) -> None:
+    """Pretrain every method on planner data, for each suite and seed."""
+    run_phase(ctx, PHASE)
+
+
+STAGE = Stage(
+    name="pretrain",
+    params=("suites", "train", "features", "actions", "sim.lidar", "sim.robot"),
+    inputs=lambda p: phase_inputs(p, PHASE),
+    outputs=lambda p: phase_outputs(p, PHASE),
+    code=("bcnav_pipeline.policies", "bcnav_pipeline.training"),
+    run=run,
+)

@@ -1,0 +1,73 @@
+"""Stage ``report``: ``reports/index.html`` (one self-contained page), ``reports/metrics.json``
+(the same numbers, for ``dvc metrics show``) and ``reports/figures/``.
+
+Reads the trials table and the held-out human demonstrations of every suite. Provenance (stage
+``run.json`` files, dataset summaries, git SHA) is read as found and is not part of the
+fingerprint: it changes whenever an upstream stage reruns, which reruns this stage anyway.
+"""
+
+from __future__ import annotations
+
+import json
+
+import pandas as pd
+
+from bcnav_pipeline.pipeline import Stage, StageContext, StageInputError
+from bcnav_pipeline.report import loaders
+from bcnav_pipeline.report.build import ReportInputs, build_report
+from bcnav_pipeline.worlds import WorldFileError, load_world
+
+HTML = "reports/index.html"
+METRICS = "reports/metrics.json"
+FIGURES = "reports/figures"
+
+
+def _inputs(params) -> list[str]:
+    return [p for suite in params.suites
+            for p in (loaders.trials_path(suite), loaders.human_eval_path(suite))]
+
+
+def run(ctx: StageContext) -> None:
+    """Build the HTML report and metrics.json from the evaluation trials."""
+    p = ctx.params
+    tables, demos, worlds = [], {}, {}
+    for suite, pair in p.suites.items():
+        try:
+            tables.append(loaders.load_trials(ctx.input_path(loaders.trials_path(suite))))
+            demos.update(loaders.load_human_demos(ctx.input_path(loaders.human_eval_path(suite))))
+            for name in (pair.train_world, pair.test_world):
+                worlds[name] = load_world(name)
+        except (ValueError, WorldFileError) as exc:
+            raise StageInputError(str(exc)) from None
+    inputs = ReportInputs(
+        trials=pd.concat(tables, ignore_index=True),
+        worlds=worlds,
+        human_demos=demos,
+        params=p.model_dump(mode="json"),
+        protocol=loaders.protocol(p),
+        datasets=loaders.dataset_summaries(ctx.root, list(p.suites)),
+        stage_runs=loaders.stage_runs(ctx.root),
+        provenance=loaders.provenance(ctx.root),
+    )
+    artifacts = build_report(inputs, p.report, n_points=p.evaluate.path_resample_points)
+    ctx.output_path(HTML).write_text(artifacts.html, encoding="utf-8")
+    ctx.output_path(METRICS).write_text(
+        json.dumps(artifacts.metrics, indent=2, sort_keys=True, allow_nan=False) + "\n")
+    figures_dir = ctx.output_path(FIGURES)
+    figures_dir.mkdir(parents=True, exist_ok=True)
+    for name, data in sorted(artifacts.figures.items()):
+        (figures_dir / name).write_bytes(data)
+    ctx.record("trials", int(len(inputs.trials)))
+    ctx.record("html_bytes", len(artifacts.html.encode("utf-8")))
+    ctx.record_seed("bootstrap", 0)
+
+
+STAGE = Stage(
+    name="report",
+    params=("suites", "report", "evaluate", "train.seeds"),
+    inputs=_inputs,
+    outputs=lambda params: [HTML, METRICS, FIGURES],
+    code=("bcnav_pipeline.report", "bcnav_pipeline.evaluation"),
+    metrics=(METRICS,),
+    run=run,
+)

@@ -1,0 +1,68 @@
+"""Stage segment: control-rate ``*_raw`` -> decision-rate ``*_segments`` (paper §3.4.1-2).
+
+Planner episodes give one sample per recorded decision; human episodes one sample per
+``segment.displacement_m`` (2.0 m) segment, labelled with the most similar waypoint class
+(:mod:`bcnav_pipeline.transforms.segment`). Tails shorter than the displacement are dropped and
+counted in ``run.json``. One frame per decision; frame k of an episode is decision k.
+"""
+
+from __future__ import annotations
+
+from bcnav_pipeline.config import Params
+from bcnav_pipeline.data.features import decision_features
+from bcnav_pipeline.data.reader import read_episodes
+from bcnav_pipeline.data.writer import write_dataset
+from bcnav_pipeline.pipeline import Stage, StageContext, StageInputError
+from bcnav_pipeline.transforms.episodes import segment_human_episodes, segment_planner_episodes
+
+NAME = "segment"
+KINDS = ("planner", "human")
+#: Nominal LeRobot frame rate of decision-rate datasets: one frame per decision.
+DECISION_FPS = 1
+
+
+def _inputs(params: Params) -> list[str]:
+    return [f"datasets/{suite}/{kind}_raw" for suite in params.suites for kind in KINDS]
+
+
+def _outputs(params: Params) -> list[str]:
+    return [f"datasets/{suite}/{kind}_segments" for suite in params.suites for kind in KINDS]
+
+
+def run(ctx: StageContext) -> None:
+    """Cut raw episodes into one sample per decision."""
+    p = ctx.params
+    features = decision_features(p.sim.lidar.num_beams)
+    for suite in p.suites:
+        for kind in KINDS:
+            src = ctx.input_path(f"datasets/{suite}/{kind}_raw")
+            try:
+                episodes = read_episodes(src)
+                result = (segment_planner_episodes(episodes) if kind == "planner" else
+                          segment_human_episodes(episodes, p.segment.displacement_m, p.actions))
+            except ValueError as exc:
+                raise StageInputError(f"{src}: {exc}") from None
+            if not result.episodes:
+                raise StageInputError(f"{src}: no episode gives a single decision sample")
+            summary = write_dataset(
+                ctx.output_path(f"datasets/{suite}/{kind}_segments"),
+                f"bcnav/{suite}_{kind}_segments", DECISION_FPS, features, result.episodes,
+                provenance={"stage": NAME, "suite": suite, "kind": kind,
+                            "displacement_m": p.segment.displacement_m},
+            )
+            prefix = f"{suite}.{kind}"
+            ctx.record(f"{prefix}.episodes", summary.num_episodes)
+            ctx.record(f"{prefix}.decisions", result.decisions)
+            ctx.record(f"{prefix}.tails_dropped", result.tails_dropped)
+            ctx.record(f"{prefix}.tail_frames_dropped", result.tail_frames_dropped)
+            ctx.record(f"{prefix}.episodes_without_decision", result.episodes_without_decision)
+
+
+STAGE = Stage(
+    name=NAME,
+    params=("suites", "segment", "actions", "sim.lidar.num_beams"),
+    inputs=_inputs,
+    outputs=_outputs,
+    code=("bcnav_pipeline.transforms", "bcnav_pipeline.actions", "bcnav_pipeline.data"),
+    run=run,
+)

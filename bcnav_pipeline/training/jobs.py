@@ -1,0 +1,146 @@
+"""Independent training runs, described as data and executed in a process pool.
+
+A :class:`TrainJob` is one (suite, method, seed) run: where its data and its init checkpoint
+are and where its folder goes. :func:`run_jobs` runs jobs in ``workers`` processes (each with
+``num_threads`` torch threads), since these small models are bound by per-step overhead, not by
+arithmetic: two single-threaded processes on two cores train twice as many models per second
+as one process with two threads.
+"""
+
+from __future__ import annotations
+
+import concurrent.futures as futures
+import dataclasses
+import logging
+import multiprocessing
+from pathlib import Path
+from typing import Any, Callable
+
+import torch
+
+from bcnav_pipeline.constants import (
+    ACTION,
+    OBS_BEARING_STACK,
+    OBS_DISTANCE_STACK,
+    OBS_GOAL,
+    OBS_LIDAR,
+    OBS_LIDAR_STACK,
+    OBS_SEMANTIC,
+    OBS_SEMANTIC_STACK,
+)
+from bcnav_pipeline.policies import get_method
+from bcnav_pipeline.training.data import FrameTable, TrainingDataError, table_from_frames
+from bcnav_pipeline.training.loop import LoopSettings
+from bcnav_pipeline.training.runner import summary, train_method
+
+logger = logging.getLogger(__name__)
+
+DECISION_KEYS = [OBS_LIDAR_STACK, OBS_SEMANTIC_STACK, OBS_BEARING_STACK, OBS_DISTANCE_STACK, ACTION]
+CONTROL_KEYS = [OBS_LIDAR, OBS_SEMANTIC, OBS_GOAL, ACTION]
+
+
+@dataclasses.dataclass(frozen=True)
+class TrainJob:
+    """One training run.
+
+    Attributes:
+        method: registered method name.
+        suite: suite name (for logs and summaries).
+        seed: training seed.
+        data_root: LeRobot dataset folder to train on.
+        out_dir: folder the checkpoint and log are written to.
+        settings: loop hyper-parameters.
+        config: the method's config as a dict (``None``: from ``init_checkpoint`` or defaults).
+        init_checkpoint: checkpoint to initialise from (fine-tuning), or ``None``.
+        validation_fraction: share of episodes held out.
+        checkpoint_every: save a resumable checkpoint every this many epochs.
+        num_threads: torch intra-op threads in the process running the job.
+    """
+
+    method: str
+    suite: str
+    seed: int
+    data_root: Path
+    out_dir: Path
+    settings: LoopSettings
+    config: dict[str, Any] | None = None
+    init_checkpoint: Path | None = None
+    validation_fraction: float = 0.0
+    checkpoint_every: int = 10
+    num_threads: int = 1
+
+
+def load_table(data_root: Path, method: str) -> FrameTable:
+    """The columns ``method`` trains on, read once from a LeRobot dataset folder."""
+    from bcnav_pipeline.data import read_episodes
+
+    keys = DECISION_KEYS if get_method(method).data_rate == "decision" else CONTROL_KEYS
+    try:
+        episodes = read_episodes(Path(data_root), keys=keys)
+        return table_from_frames(episode.frames for episode in episodes)
+    except (ValueError, OSError) as exc:
+        raise TrainingDataError(f"{data_root}: {exc}") from exc
+
+
+def run_job(job: TrainJob, table: FrameTable | None = None) -> dict[str, Any]:
+    """Run ``job`` (reading its data unless ``table`` is given); returns its summary."""
+    torch.set_num_threads(job.num_threads)
+    if table is None:
+        table = load_table(job.data_root, job.method)
+    config = None
+    if job.config is not None:
+        config = get_method(job.method).config_cls().from_dict(job.config)
+    result = train_method(
+        job.method,
+        table,
+        job.settings,
+        job.out_dir,
+        config=config,
+        init_checkpoint=job.init_checkpoint,
+        validation_fraction=job.validation_fraction,
+        checkpoint_every=job.checkpoint_every,
+    )
+    return {"suite": job.suite, "method": job.method, "seed": job.seed, **summary(result)}
+
+
+def run_jobs(
+    jobs: list[TrainJob],
+    workers: int = 1,
+    on_done: Callable[[TrainJob, dict[str, Any]], None] | None = None,
+) -> list[dict[str, Any]]:
+    """Run ``jobs`` (``workers`` processes; 1 runs them here, in order); summaries in job order.
+
+    Jobs of the same phase are independent, so the order of execution does not change any
+    result: every job seeds itself.
+    """
+    results: list[dict[str, Any] | None] = [None] * len(jobs)
+    if workers <= 1 or len(jobs) <= 1:
+        for index, job in enumerate(jobs):
+            results[index] = run_job(job)
+            if on_done:
+                on_done(job, results[index])  # type: ignore[arg-type]
+        return results  # type: ignore[return-value]
+    context = multiprocessing.get_context("spawn")
+    # Longest jobs first (control-rate jobs take the most steps), for a balanced pool.
+    order = sorted(range(len(jobs)), key=lambda i: get_method(jobs[i].method).data_rate != "control")
+    with futures.ProcessPoolExecutor(max_workers=workers, mp_context=context) as pool:
+        pending = {pool.submit(run_job, jobs[i]): i for i in order}
+        for done in futures.as_completed(pending):
+            index = pending[done]
+            results[index] = done.result()
+            if on_done:
+                on_done(jobs[index], results[index])  # type: ignore[arg-type]
+    return results  # type: ignore[return-value]
+
+
+def phase_settings(phase: Any, method: str, seed: int) -> LoopSettings:
+    """Loop settings of a ``config.TrainPhaseParams`` for ``method`` (the control-frame cap
+    applies to control-rate methods only)."""
+    control = get_method(method).data_rate == "control"
+    return LoopSettings(
+        epochs=phase.epochs,
+        batch_size=phase.batch_size,
+        learning_rate=phase.learning_rate,
+        seed=seed,
+        max_samples_per_epoch=phase.max_control_frames_per_epoch if control else None,
+    )

@@ -1,0 +1,209 @@
+"""Train one method on one table into one folder: data prep, the loop, checkpoints, the log.
+
+The output folder is itself a checkpoint (see :mod:`.checkpoint`) plus ``log.csv`` (one row per
+epoch: losses, accuracy or MAE, samples, seconds). Re-running on a folder that holds a resumable
+checkpoint of the same method and settings continues after its last saved epoch.
+"""
+
+from __future__ import annotations
+
+import csv
+import dataclasses
+import io
+import json
+import logging
+from pathlib import Path
+from typing import Callable
+
+import torch
+
+from bcnav_pipeline.policies import PolicyConfig, get_method
+from bcnav_pipeline.policies.policy import Policy, compute_stats, default_config, make_policy
+from bcnav_pipeline.training.checkpoint import (
+    CheckpointError,
+    _atomic_write_bytes,
+    load_checkpoint,
+    load_training_state,
+    read_checkpoint_config,
+    save_checkpoint,
+)
+from bcnav_pipeline.training.data import FrameTable, add_control_stacks, split_by_episode
+from bcnav_pipeline.training.loop import EpochRecord, LoopSettings, fit, make_optimizer
+
+logger = logging.getLogger(__name__)
+
+LOG_FILE = "log.csv"
+
+
+@dataclasses.dataclass
+class RunResult:
+    policy: Policy
+    records: list[EpochRecord]
+    train_rows: int
+    validation_rows: int
+    resumed_from_epoch: int
+
+
+def prepare_table(method: str, config: PolicyConfig, table: FrameTable) -> FrameTable:
+    """Method-specific derived columns (control-frame stacks for stacked control-rate models)."""
+    spec = get_method(method)
+    stack_size = getattr(config, "stack_size", None)
+    if spec.data_rate == "control" and stack_size:
+        return add_control_stacks(table, stack_size)
+    return table
+
+
+def write_log(path: Path, rows: list[dict[str, float | int | None]]) -> None:
+    """All epoch rows as CSV (columns: union of the rows' keys, in first-seen order)."""
+    fields: list[str] = []
+    for row in rows:
+        fields += [k for k in row if k not in fields]
+    buffer = io.StringIO()
+    writer = csv.DictWriter(buffer, fieldnames=fields, lineterminator="\n")
+    writer.writeheader()
+    writer.writerows(rows)
+    _atomic_write_bytes(path, buffer.getvalue().encode())
+
+
+def read_log(path: Path) -> list[dict[str, str]]:
+    with open(path, newline="") as handle:
+        return list(csv.DictReader(handle))
+
+
+def _resume_point(out_dir: Path, method: str, settings: LoopSettings) -> dict | None:
+    try:
+        meta = read_checkpoint_config(out_dir)
+    except CheckpointError:
+        return None
+    state = load_training_state(out_dir)
+    extra = meta.get("extra") or {}
+    if state is None or meta.get("method") != method:
+        return None
+    saved = extra.get("settings", {})
+    same = all(
+        saved.get(k) == getattr(settings, k)
+        for k in ("batch_size", "learning_rate", "seed", "max_samples_per_epoch")
+    )
+    if not same or state["epochs_done"] != meta.get("epochs_done"):
+        logger.warning("%s: checkpoint does not match this run; training from scratch", out_dir)
+        return None
+    return state
+
+
+def train_method(
+    method: str,
+    table: FrameTable,
+    settings: LoopSettings,
+    out_dir: Path,
+    *,
+    config: PolicyConfig | None = None,
+    init_checkpoint: Path | None = None,
+    validation_fraction: float = 0.0,
+    checkpoint_every: int = 1,
+    resume: bool = True,
+    on_epoch: Callable[[EpochRecord], None] | None = None,
+) -> RunResult:
+    """Train ``method`` on ``table`` and write the checkpoint and log into ``out_dir``.
+
+    With ``init_checkpoint`` (fine-tuning) the weights, config and dataset stats come from that
+    checkpoint (the stats stay those the weights were trained with); otherwise ``config``
+    (default: the method's defaults) and stats computed on the training rows are used.
+    Weights are initialised after ``torch.manual_seed(settings.seed)``.
+    """
+    out_dir = Path(out_dir)
+    spec = get_method(method)
+    init = None
+    if init_checkpoint is not None:
+        init = load_checkpoint(init_checkpoint, expected_method=spec.init_from)
+        config = init.config
+    config = config if config is not None else default_config(method)
+    table = prepare_table(method, config, table)
+    train_rows, val_rows = split_by_episode(
+        table.episode_ids, validation_fraction, settings.seed
+    )
+    train_table = table.select(train_rows)
+    stats = init.stats if init is not None else compute_stats(method, config, train_table.columns)
+
+    torch.manual_seed(settings.seed)
+    policy = make_policy(method, config, stats)
+    if init is not None:
+        policy.model.load_state_dict(init.model.state_dict())
+    processor = policy.processor
+    train = (processor.inputs(train_table.columns), processor.targets(train_table.columns))
+    validation = None
+    if len(val_rows):
+        val_table = table.select(val_rows)
+        validation = (processor.inputs(val_table.columns), processor.targets(val_table.columns))
+
+    optimizer = make_optimizer(policy, settings.learning_rate)
+    start_epoch = 0
+    rows: list[dict[str, float | int | None]] = []
+    state = _resume_point(out_dir, method, settings) if resume else None
+    if state is not None and (out_dir / LOG_FILE).is_file():
+        saved = load_checkpoint(out_dir, expected_method=method)
+        policy.model.load_state_dict(saved.model.state_dict())
+        optimizer.load_state_dict(state["optimizer"])
+        start_epoch = int(state["epochs_done"])
+        rows = [_parse_row(r) for r in read_log(out_dir / LOG_FILE)][:start_epoch]
+        logger.info("%s: resuming %s after epoch %d", out_dir, method, start_epoch)
+
+    extra = {
+        "settings": dataclasses.asdict(settings),
+        "train_rows": len(train_rows),
+        "validation_rows": len(val_rows),
+        "initialised_from": str(init_checkpoint) if init_checkpoint else None,
+    }
+
+    def after_epoch(record: EpochRecord, opt: torch.optim.Optimizer) -> None:
+        rows.append(record.as_row())
+        last = record.epoch == settings.epochs
+        if last or record.epoch % checkpoint_every == 0:
+            write_log(out_dir / LOG_FILE, rows)
+            save_checkpoint(
+                out_dir, policy, epochs_done=record.epoch, optimizer=opt, extra=extra
+            )
+        if on_epoch is not None:
+            on_epoch(record)
+
+    out_dir.mkdir(parents=True, exist_ok=True)
+    records = fit(
+        policy,
+        train,
+        settings,
+        validation=validation,
+        metrics=processor.metrics,
+        optimizer=optimizer,
+        start_epoch=start_epoch,
+        on_epoch_end=after_epoch,
+    )
+    if start_epoch >= settings.epochs:  # nothing left to do: keep files as they are
+        logger.info("%s: already trained for %d epochs", out_dir, start_epoch)
+    policy.eval()
+    return RunResult(policy, records, len(train_rows), len(val_rows), start_epoch)
+
+
+def _parse_row(row: dict[str, str]) -> dict[str, float | int | None]:
+    out: dict[str, float | int | None] = {}
+    for key, value in row.items():
+        if value in ("", "None"):
+            out[key] = None
+        elif key in ("epoch", "samples"):
+            out[key] = int(value)
+        else:
+            out[key] = float(value)
+    return out
+
+
+def summary(result: RunResult) -> dict:
+    """JSON-able facts of a run for ``run.json``."""
+    last = result.records[-1].as_row() if result.records else {}
+    return json.loads(
+        json.dumps(
+            {
+                "train_rows": result.train_rows,
+                "validation_rows": result.validation_rows,
+                "resumed_from_epoch": result.resumed_from_epoch,
+                "last_epoch": last,
+            }
+        )
+    )

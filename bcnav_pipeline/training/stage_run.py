@@ -1,0 +1,41 @@
+"""Glue between a phase's job list and a stage context (progress, records, input errors)."""
+
+from __future__ import annotations
+
+import time
+from typing import Any
+
+from bcnav_pipeline.policies.processor_base import ProcessorError
+from bcnav_pipeline.training.data import TrainingDataError
+from bcnav_pipeline.training.checkpoint import CheckpointError
+from bcnav_pipeline.training.jobs import TrainJob, run_jobs
+from bcnav_pipeline.training.phases import plan_jobs
+
+
+def run_phase(ctx: Any, phase: str) -> None:
+    """Plan and run the jobs of ``phase`` in ``ctx`` (a ``pipeline.StageContext``)."""
+    from bcnav_pipeline.pipeline import StageInputError
+
+    params = ctx.params
+    jobs = plan_jobs(params, phase, ctx.input_path, ctx.output_path)
+    for seed in params.train.seeds:
+        ctx.record_seed(f"train.seed-{seed}", seed)
+    workers = max(1, min(params.train.workers, ctx.workers, len(jobs)))
+    started = time.perf_counter()
+    summaries: list[dict[str, Any]] = []
+    with ctx.progress(f"{phase} runs", total=len(jobs)) as bar:
+
+        def done(job: TrainJob, summary: dict[str, Any]) -> None:
+            summaries.append(summary)
+            bar.advance()
+
+        try:
+            run_jobs(jobs, workers=workers, on_done=done)
+        except (TrainingDataError, CheckpointError, ProcessorError) as exc:
+            raise StageInputError(f"{phase}: {exc}") from exc
+    ctx.record("workers", workers)
+    ctx.record("wall_seconds", round(time.perf_counter() - started, 3))
+    ctx.record(
+        "runs",
+        sorted(summaries, key=lambda s: (s["suite"], s["method"], s["seed"])),
+    )

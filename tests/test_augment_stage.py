@@ -1,0 +1,83 @@
+"""Stage augment on tiny segmented datasets: layout, stacking, frame types, LeRobot loading."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from bcnav_pipeline.constants import (
+    ACTION, FRAME_TYPE, FRAME_TYPES, OBS_BEARING_STACK, OBS_DISTANCE_STACK, OBS_GOAL,
+    OBS_LIDAR, OBS_LIDAR_STACK, OBS_SEMANTIC_STACK, OBS_STATE,
+)
+from bcnav_pipeline.data.reader import load_lerobot, read_episodes
+from bcnav_pipeline.data.stats import check_stats, load_stored_stats
+from bcnav_pipeline.pipeline import run_stage
+from test_segment_stage import SUITE, build_raw_project
+
+
+@pytest.fixture(scope="module")
+def trained(tmp_path_factory):
+    project = build_raw_project(tmp_path_factory.mktemp("augment"))
+    run_stage(project, "segment")
+    run_stage(project, "augment")
+    return project
+
+
+def test_train_episodes_have_three_frames_per_decision(trained):
+    root = trained.root / "datasets" / SUITE
+    seg = read_episodes(root / "planner_segments")
+    train = read_episodes(root / "planner_train")
+    assert [ep.num_frames for ep in train] == [9, 3]
+    ep, src = train[0], seg[0]
+    assert [FRAME_TYPES[i] for i in ep.frames[FRAME_TYPE].ravel()[:3]] == list(FRAME_TYPES)
+    # Planner classes 3, 5, 4 -> corrective +45: c-2, -45: c+2.
+    assert ep.frames[ACTION].ravel().tolist() == [3, 1, 5, 5, 3, 7, 4, 2, 6]
+    lidar = ep.frames[OBS_LIDAR_STACK]
+    assert lidar.shape == (9, 2, 72)
+    # Main frame of decision 1: [seg1, seg0]; its +45 frame: [seg1 rolled by -9, seg0].
+    np.testing.assert_array_equal(lidar[3], np.stack([src.frames[OBS_LIDAR][1],
+                                                      src.frames[OBS_LIDAR][0]]))
+    np.testing.assert_array_equal(lidar[4, 0], np.roll(src.frames[OBS_LIDAR][1], -9))
+    np.testing.assert_array_equal(lidar[4, 1], src.frames[OBS_LIDAR][0])
+    np.testing.assert_array_equal(lidar[5, 0], np.roll(src.frames[OBS_LIDAR][1], 9))
+    assert not lidar[:3, 1].any() and not ep.frames[OBS_BEARING_STACK][:3, 1].any()
+    assert ep.frames[OBS_SEMANTIC_STACK][4, 0].tolist().index(1.0) == (3 - 9) % 72
+    np.testing.assert_allclose(ep.frames[OBS_DISTANCE_STACK][3:6, 1],
+                               src.frames[OBS_GOAL][0, 1])
+    # Corrective pose: yaw +-45 deg, bearing shifted the other way, distance kept.
+    np.testing.assert_allclose(ep.frames[OBS_STATE][1, 2] - ep.frames[OBS_STATE][0, 2],
+                               np.radians(45), atol=1e-6)
+    np.testing.assert_allclose(ep.frames[OBS_GOAL][1, 0] - ep.frames[OBS_GOAL][0, 0],
+                               -np.radians(45), atol=1e-6)
+    np.testing.assert_allclose(ep.frames[OBS_GOAL][1:3, 1], ep.frames[OBS_GOAL][0, 1])
+    assert ep.metadata.extra["frames_per_decision"] == 3
+    assert ep.metadata.world == src.metadata.world and ep.metadata.source == "planner"
+
+
+@pytest.mark.parametrize("name", ["planner_train", "human_train"])
+def test_train_datasets_load_offline_and_stats_match(trained, name):
+    root = trained.root / "datasets" / SUITE / name
+    ds = load_lerobot(root)
+    item = ds[1]
+    assert tuple(item[OBS_LIDAR_STACK].shape) == (2, 72)
+    assert int(item[FRAME_TYPE]) == 1
+    assert check_stats(root) == []
+    episodes = read_episodes(root)
+    stored = load_stored_stats(root)
+    stack = np.concatenate([ep.frames[OBS_DISTANCE_STACK] for ep in episodes])
+    np.testing.assert_allclose(stored[OBS_DISTANCE_STACK]["mean"], stack.mean(axis=0), rtol=1e-5)
+    frame_type = np.concatenate([ep.frames[FRAME_TYPE] for ep in episodes]).astype(float)
+    np.testing.assert_allclose(stored[FRAME_TYPE]["mean"], [1.0])
+    assert frame_type.size == 3 * sum(len(e.frames[ACTION]) // 3 for e in episodes)
+
+
+def test_disabled_augmentation_keeps_main_frames_only(tmp_path):
+    # Two planner decisions: LeRobot 0.6.1 aggregates the stats of a 1-frame episode with 2-D
+    # features (the stacks) in a different shape and fails; the data writer owns that case.
+    project = build_raw_project(tmp_path, short_planner_decisions=2)
+    project.params.augment.enabled = False
+    run_stage(project, "segment")
+    run_stage(project, "augment")
+    train = read_episodes(tmp_path / "datasets" / SUITE / "human_train")
+    assert [ep.num_frames for ep in train] == [2, 2]
+    assert set(train[0].frames[FRAME_TYPE].ravel().tolist()) == {0}

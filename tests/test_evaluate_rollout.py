@@ -1,0 +1,160 @@
+"""Rollout loops, seeding and the bc_masked heuristic on a small synthetic world."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+import torch
+
+from bcnav_pipeline.actions import class_to_world_waypoint
+from bcnav_pipeline.config import Params
+from bcnav_pipeline.evaluation import controllers as C
+from bcnav_pipeline.evaluation import rollout as R
+from bcnav_pipeline.evaluation.synthetic import synthetic_world
+from bcnav_pipeline.features import StateStack
+from bcnav_pipeline.nav.stack import NavStack
+from bcnav_pipeline.sim import Simulation
+
+PARAMS = Params.model_validate({"evaluate": {"max_decisions": 6, "decision_time_s": 2.0}})
+
+
+@pytest.fixture(scope="module")
+def world():
+    return synthetic_world()
+
+
+@pytest.fixture(scope="module")
+def stack(world):
+    return NavStack.build(world, PARAMS.nav, PARAMS.sim)
+
+
+@pytest.fixture()
+def sim(world):
+    with Simulation(world, PARAMS.sim, seed=0) as s:
+        yield s
+
+
+class Constant:
+    def __init__(self, v: float, w: float) -> None:
+        self.v, self.w = v, w
+
+    def reset(self) -> None:
+        pass
+
+    def command(self, lidar_m, semantic, pose, goal_xy):
+        return self.v, self.w
+
+
+SETTINGS = R.RolloutSettings.from_params(PARAMS)
+
+
+def test_trial_rngs_depend_on_trial_not_method() -> None:
+    a = [g.random(3) for g in R.trial_rngs(0, "w", "eval_0", 4)]
+    b = [g.random(3) for g in R.trial_rngs(0, "w", "eval_0", 4)]
+    c = [g.random(3) for g in R.trial_rngs(0, "w", "eval_0", 5)]
+    np.testing.assert_array_equal(a[0], b[0])
+    np.testing.assert_array_equal(a[1], b[1])
+    assert not np.array_equal(a[0], c[0]) and not np.array_equal(a[0], a[1])
+
+
+def test_jittered_start_is_free_and_falls_back(world, stack) -> None:
+    task = world.tasks["eval_0"]
+    rng, _ = R.trial_rngs(0, world.name, "eval_0", 0)
+    pose = R.jittered_start(task, PARAMS.evaluate, rng, stack.local_planner.is_pose_free)
+    assert stack.local_planner.is_pose_free(np.array(pose))
+    assert math.dist(pose[:2], task.start_xy_m) < 5 * PARAMS.evaluate.start_jitter_m
+    never = R.jittered_start(task, PARAMS.evaluate, rng, lambda p: False)
+    assert never == (*task.start_xy_m, task.start_yaw_rad)
+
+
+def test_velocity_trial_budget_is_simulated_time(world, sim) -> None:
+    task = world.tasks["eval_0"]
+    start = (*task.start_xy_m, 0.0)
+    _, noise = R.trial_rngs(0, world.name, "eval_0", 0)
+    out = R.run_velocity_trial(sim, Constant(0.0, 0.0), start, np.array(task.goal_xy_m),
+                               SETTINGS, noise)
+    assert SETTINGS.time_budget_s == 12.0
+    assert out.timed_out and not out.success and not out.collided
+    assert out.time_s == pytest.approx(12.0)
+    assert len(out.commands) == 120 and out.poses.shape == (121, 3)
+    assert out.decision_steps == 6
+
+
+def test_velocity_trial_collision_ends_the_trial(world, sim) -> None:
+    task = world.tasks["eval_0"]
+    start = (*task.start_xy_m, math.pi)  # facing the west wall 1.5 m away
+    _, noise = R.trial_rngs(0, world.name, "eval_0", 0)
+    out = R.run_velocity_trial(sim, Constant(1.0, 0.0), start, np.array(task.goal_xy_m),
+                               SETTINGS, noise)
+    assert out.collided and not out.success and not out.timed_out
+    assert out.time_s < 2.0
+    assert out.decision_steps == 1
+
+
+def test_waypoint_trial_planner_reaches_goal(world, sim, stack) -> None:
+    task = world.tasks["eval_0"]
+    params = Params.model_validate({"evaluate": {"max_decisions": 20}})
+    settings = R.RolloutSettings.from_params(params)
+    _, noise = R.trial_rngs(0, world.name, "eval_0", 0)
+    chooser = C.PlannerChooser(stack, params.nav, params.actions)
+    out = R.run_waypoint_trial(sim, stack, chooser, (*task.start_xy_m, 0.0),
+                               np.array(task.goal_xy_m), settings, noise)
+    assert out.success and not out.collided and not out.timed_out
+    assert math.dist(out.poses[-1, :2], task.goal_xy_m) <= settings.success_radius_m
+    assert 1 <= out.decision_steps <= 20
+    assert out.time_s == pytest.approx(len(out.commands) * 0.1)
+    assert out.path_length_m >= math.dist(task.start_xy_m, task.goal_xy_m) - 0.8
+
+
+def test_waypoint_trial_budget_counts_decisions(world, sim, stack) -> None:
+    class Backwards:  # always the rightmost waypoint: circles, never reaches the goal
+        def reset(self):
+            pass
+
+        def choose(self, stacked, pose, goal):
+            return 0
+
+    task = world.tasks["eval_0"]
+    _, noise = R.trial_rngs(0, world.name, "eval_0", 0)
+    out = R.run_waypoint_trial(sim, stack, Backwards(), (*task.start_xy_m, 0.0),
+                               np.array(task.goal_xy_m), SETTINGS, noise)
+    assert not out.success
+    assert out.decision_steps == 6 and out.extra["classes"] == [0] * 6
+    assert out.timed_out != out.collided
+
+
+class FakePolicy:
+    """Logits preferring class 4 (ahead), then 5, ..."""
+
+    def __init__(self, logits):
+        self.logits = torch.tensor([logits], dtype=torch.float32)
+        self.processor = self
+        self.model = lambda *inputs: self.logits
+
+    def inputs(self, columns):
+        return ()
+
+
+def test_bc_masked_skips_waypoints_inside_inflated_obstacles(world, stack) -> None:
+    # Robot 1.2 m in front of the blue box (box spans x 5.25..6.75), facing it: the
+    # waypoint straight ahead (class 4, 2 m) lies inside the box.
+    pose = np.array([4.05, 5.0, 0.0])
+    logits = [0.0, 0.1, 0.2, 0.3, 5.0, 4.0, 0.5, 0.4, 0.3]
+    stacked = StateStack().current()
+    plain = C.PolicyChooser(FakePolicy(logits), stack, PARAMS.actions, masked=False)
+    masked = C.PolicyChooser(FakePolicy(logits), stack, PARAMS.actions, masked=True)
+    assert plain.choose(stacked, pose, np.zeros(2)) == 4
+    assert not masked.admissible(4, pose)
+    chosen = masked.choose(stacked, pose, np.zeros(2))
+    assert chosen != 4 and masked.admissible(chosen, pose)
+    wp = class_to_world_waypoint(chosen, pose, PARAMS.actions)
+    assert int(stack.costmap.cost_at(wp)) < 253
+    assert masked.masked_choices == 1
+
+
+def test_min_target_clearance(world) -> None:
+    # blue box: centre (6, 5), 1.5 x 1.5 m -> faces at x = 5.25 and y = 5.75
+    poses = np.array([[3.0, 5.0, 0.0], [4.25, 5.0, 0.0], [6.0, 7.0, 0.0]])
+    assert R.min_target_clearance_m(world, poses) == pytest.approx(1.0)

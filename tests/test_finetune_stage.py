@@ -1,0 +1,42 @@
+"""Stage finetune: initialised from pretrain, bc_human_only from scratch."""
+
+from __future__ import annotations
+
+import torch
+
+from bcnav_pipeline.pipeline import run_stage
+from bcnav_pipeline.training import load_checkpoint
+from test_pretrain_stage import make_training_project, open_training_project
+
+
+def test_finetune_declares_pretrain_checkpoints_as_inputs(tmp_path):
+    params = open_training_project(make_training_project(tmp_path / "p"), "train.seeds=[0]").params
+    from bcnav_pipeline.stages import finetune
+
+    inputs = finetune.STAGE.inputs(params)
+    assert "datasets/simple/human_train" in inputs and "datasets/simple/human_raw" in inputs
+    assert "stages/pretrain/simple/bc/seed-0" in inputs
+    assert not any("bc_human_only" in p for p in inputs)
+    assert finetune.STAGE.outputs(params) == [
+        f"stages/finetune/simple/{m}/seed-0" for m in ("bc", "bojarski", "pfeiffer", "bc_human_only")
+    ]
+
+
+def test_finetune_starts_from_pretrain_and_trains_every_method(tmp_path):
+    root = make_training_project(tmp_path / "p")
+    project = open_training_project(root, "train.seeds=[0]", "train.finetune.learning_rate=1e-9")
+    assert run_stage(project, "pretrain").status == "ran"
+    assert run_stage(project, "finetune").status == "ran"
+    for method in ("bc", "bojarski", "pfeiffer", "bc_human_only"):
+        tuned = load_checkpoint(root / f"stages/finetune/simple/{method}/seed-0", method)
+        assert tuned.method == method
+    # with a vanishing learning rate, fine-tuned weights stay at the pretrained ones (Adam moves
+    # each weight by at most ~lr per step), and they keep the pretrain normalisation stats
+    pre = load_checkpoint(root / "stages/pretrain/simple/bc/seed-0")
+    tuned = load_checkpoint(root / "stages/finetune/simple/bc/seed-0")
+    for (name, a), b in zip(pre.model.state_dict().items(), tuned.model.state_dict().values()):
+        assert torch.allclose(a, b, atol=1e-6), name
+    assert tuned.stats == pre.stats
+    # the ablation did not start from pretrain
+    scratch = load_checkpoint(root / "stages/finetune/simple/bc_human_only/seed-0")
+    assert not torch.allclose(scratch.model.head.weight, pre.model.head.weight, atol=1e-3)

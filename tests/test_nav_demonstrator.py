@@ -1,0 +1,145 @@
+"""demos/planner: the planner demonstrator on a code-built world with a fake simulator."""
+
+from __future__ import annotations
+
+import math
+from types import SimpleNamespace
+
+import numpy as np
+
+from bcnav_pipeline.actions import class_to_world_waypoint, nearest_class_world
+from bcnav_pipeline.config import Params
+from bcnav_pipeline.constants import (
+    ACTION, OBS_GOAL, OBS_LIDAR, OBS_SEMANTIC, OBS_STATE, WAYPOINT_CLASS,
+)
+from bcnav_pipeline.demos.planner import choose_class, run_planner_demo
+from bcnav_pipeline.nav.sampling import sample_start_goal
+from bcnav_pipeline.nav.stack import NavStack
+from bcnav_pipeline.worlds.model import Obstacle, SpawnRegion, World
+
+WORLD = World(
+    name="door", size_xy_m=(10.0, 6.0),
+    obstacles=(
+        Obstacle(name="split", label="wall", center_xy_m=(5.0, 2.0), size_xy_m=(0.2, 4.0)),
+        Obstacle(name="blue", label="blue_box", center_xy_m=(2.5, 4.5), size_xy_m=(0.6, 0.6)),
+    ),
+    target_labels=("blue_box",), tasks={},
+    spawn_regions=(SpawnRegion(min_xy_m=(1.0, 0.8), max_xy_m=(4.0, 3.0)),
+                   SpawnRegion(min_xy_m=(6.0, 0.8), max_xy_m=(9.0, 3.0))),
+)
+
+
+class FakeSim:
+    """Exact unicycle; collision = the robot rectangle overlaps a box; constant scans."""
+
+    def __init__(self, world: World, dt_s: float = 0.1) -> None:
+        self.world, self.dt_s = world, dt_s
+        self._pose = np.zeros(3)
+        self.scans = 0
+
+    def set_pose(self, x, y, yaw):
+        self._pose = np.array([x, y, yaw], dtype=float)
+
+    @property
+    def pose(self):
+        return self._pose.copy()
+
+    def collides(self, pose) -> bool:
+        xs, ys = np.meshgrid(np.linspace(-0.495, 0.495, 21), np.linspace(-0.335, 0.335, 15))
+        c, s = math.cos(pose[2]), math.sin(pose[2])
+        px, py = pose[0] + c * xs - s * ys, pose[1] + s * xs + c * ys
+        if (px < 0).any() or (py < 0).any() or (px > 10).any() or (py > 6).any():
+            return True
+        for o in self.world.obstacles:
+            hx, hy = o.half_extents_xy_m()
+            if ((abs(px - o.center_xy_m[0]) <= hx) & (abs(py - o.center_xy_m[1]) <= hy)).any():
+                return True
+        return False
+
+    def step(self, v, w):
+        x, y, th = self._pose
+        mid = th + w * self.dt_s / 2
+        self._pose = np.array([x + v * self.dt_s * math.cos(mid),
+                               y + v * self.dt_s * math.sin(mid), th + w * self.dt_s])
+        return SimpleNamespace(pose=self._pose.copy(), collided=self.collides(self._pose))
+
+    def scan(self, rng=None):
+        self.scans += 1
+        return SimpleNamespace(lidar_m=np.full(72, 10.0), semantic=np.zeros(72))
+
+
+def _stack():
+    p = Params()
+    return p, NavStack.build(WORLD, p.nav, p.sim)
+
+
+def test_demo_reaches_the_goal_through_the_door_and_records_every_frame():
+    p, stack = _stack()
+    sim = FakeSim(WORLD)
+    start, goal = (2.0, 1.5, 0.0), (8.0, 1.5)
+    result = run_planner_demo(sim, stack, start, goal, p.nav, p.actions)
+    assert result.outcome == "success"
+    f = result.frames
+    n = result.num_frames
+    assert n == sim.scans > 20
+    assert f[OBS_STATE].shape == (n, 3) and f[OBS_LIDAR].shape == (n, 72)
+    assert f[OBS_SEMANTIC].shape == (n, 72) and f[ACTION].shape == (n, 2)
+    assert f[WAYPOINT_CLASS].shape == (n, 1) and f[WAYPOINT_CLASS].dtype == np.int64
+    np.testing.assert_allclose(f[OBS_STATE][0], start, atol=1e-6)
+    # goal features: bearing/distance from the recorded pose
+    d = np.hypot(goal[0] - f[OBS_STATE][:, 0], goal[1] - f[OBS_STATE][:, 1])
+    np.testing.assert_allclose(f[OBS_GOAL][:, 1], d, rtol=1e-5)
+    # it ended within the goal tolerance and never collided
+    final = sim.pose
+    assert math.hypot(final[0] - goal[0], final[1] - goal[1]) <= p.nav.goal_tolerance_m
+    assert f[OBS_STATE][:, 1].max() > 4.0  # went through the door
+    # decisions: start at frame 0, increase, one class per decision, velocity limits hold
+    dec = result.decision_frames
+    assert dec[0] == 0 and all(b > a for a, b in zip(dec, dec[1:]))
+    bounds = dec + [n]
+    for k, (a, b) in enumerate(zip(bounds, bounds[1:])):
+        assert (f[WAYPOINT_CLASS][a:b, 0] == result.decision_classes[k]).all()
+    assert f[ACTION][:, 0].max() <= p.sim.robot.max_speed_mps + 1e-6
+    assert np.abs(f[ACTION][:, 1]).max() <= p.sim.robot.max_yaw_rate_radps + 1e-6
+    # decisions are ~2 m apart: a 10 m route takes a handful of them
+    assert 3 <= len(dec) <= 12
+
+
+def test_choose_class_substitutes_a_waypoint_inside_an_obstacle():
+    p, stack = _stack()
+    pose = np.array([3.7, 2.0, 0.0])  # facing the wall at x = 5, 1.3 m ahead
+    subgoal = np.array([6.0, 2.0])  # straight through the wall
+    nearest = nearest_class_world(subgoal, pose, p.actions)
+    assert nearest == 4
+    cls, reported_nearest = choose_class(stack, pose, subgoal, p.actions)
+    assert reported_nearest == 4 and cls != 4
+    def free(c: int) -> bool:
+        wp = class_to_world_waypoint(c, pose, p.actions)
+        heading = math.atan2(wp[1] - pose[1], wp[0] - pose[0])
+        return stack.local_planner.is_pose_free(np.array([wp[0], wp[1], heading]))
+
+    assert not free(4) and free(cls)
+    assert abs(cls - 4) == min(abs(c - 4) for c in range(9) if free(c))
+
+
+def test_sampling_and_demo_are_deterministic_per_seed():
+    p, stack = _stack()
+    runs = []
+    for _ in range(2):
+        rng = np.random.default_rng(7)
+        pair = sample_start_goal(stack, rng, 4.0)
+        assert math.dist(pair.start[:2], pair.goal) >= 4.0
+        runs.append(run_planner_demo(FakeSim(WORLD), stack, pair.start, pair.goal, p.nav,
+                                     p.actions, rng=rng))
+    a, b = runs
+    assert a.decision_frames == b.decision_frames
+    for key in a.frames:
+        np.testing.assert_array_equal(a.frames[key], b.frames[key])
+
+
+def test_demo_fails_within_the_decision_budget_when_the_goal_is_too_far():
+    p, stack = _stack()
+    nav = p.nav.model_copy(update={"max_decisions": 2})
+    result = run_planner_demo(FakeSim(WORLD), stack, (2.0, 1.5, 0.0), (8.0, 1.5), nav, p.actions)
+    assert result.outcome == "decision_budget" and not result.success
+    assert len(result.decision_frames) == 2

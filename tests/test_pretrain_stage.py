@@ -1,0 +1,80 @@
+"""Stage pretrain on tiny datasets in a temporary project."""
+
+from __future__ import annotations
+
+import json
+import shutil
+
+import pytest
+
+from bcnav_pipeline.pipeline import Registry, StageInputError, run_stage
+from bcnav_pipeline.project import open_project
+from bcnav_pipeline.stages import finetune, pretrain
+from bcnav_pipeline.training import load_checkpoint
+from conftest import REPO_ROOT
+from data_factories import make_dataset
+
+TINY = [
+    "suites={simple: {train_world: simple_train, test_world: simple_test}}",
+    "train.pretrain.epochs=2",
+    "train.finetune.epochs=1",
+    "train.workers=1",
+    "train.checkpoint_every_epochs=1",
+    "train.seeds=[0, 1]",
+]
+
+
+def make_training_project(root, sources=("planner", "human")):
+    root.mkdir(parents=True, exist_ok=True)
+    shutil.copy(REPO_ROOT / "params.yaml", root / "params.yaml")
+    for source in sources:
+        make_dataset(root / f"datasets/simple/{source}_train", kind="train", num_episodes=3, num_frames=5)
+        make_dataset(root / f"datasets/simple/{source}_raw", kind="raw", num_episodes=2, num_frames=12)
+    return root
+
+
+def open_training_project(root, *overrides):
+    registry = Registry([pretrain.STAGE, finetune.STAGE])
+    return open_project(root=root, overrides=[*TINY, *overrides], registry=registry)
+
+
+def test_pretrain_declares_inputs_and_outputs(tmp_path):
+    project = open_training_project(make_training_project(tmp_path / "p"))
+    params = project.params
+    assert pretrain.STAGE.inputs(params) == [
+        "datasets/simple/planner_train",
+        "datasets/simple/planner_raw",
+    ]
+    assert pretrain.STAGE.outputs(params) == [
+        f"stages/pretrain/simple/{m}/seed-{k}" for m in ("bc", "bojarski", "pfeiffer") for k in (0, 1)
+    ]
+
+
+def test_pretrain_writes_a_checkpoint_per_method_and_seed(tmp_path):
+    root = make_training_project(tmp_path / "p")
+    result = run_stage(open_training_project(root), "pretrain")
+    assert result.status == "ran"
+    for method in ("bc", "bojarski", "pfeiffer"):
+        for seed in (0, 1):
+            folder = root / f"stages/pretrain/simple/{method}/seed-{seed}"
+            policy = load_checkpoint(folder, expected_method=method)
+            assert policy.method == method
+            rows = (folder / "log.csv").read_text().strip().splitlines()
+            assert len(rows) == 1 + 2  # header + 2 epochs
+    assert not (root / "stages/pretrain/simple/bc_human_only").exists()
+    run = json.loads((root / "stages/pretrain/run.json").read_text())
+    text = json.dumps(run)
+    assert "wall_seconds" in text and "train.seed-1" in text
+    # the bc run trained on all 3 x (5, 6, 7) = 18 decision samples
+    meta = json.loads((root / "stages/pretrain/simple/bc/seed-0/config.json").read_text())
+    assert meta["extra"]["train_rows"] == 18
+    # unchanged inputs and params: skipped
+    assert run_stage(open_training_project(root), "pretrain").status == "skipped"
+
+
+def test_pretrain_on_a_corrupt_dataset_is_an_input_error(tmp_path):
+    root = make_training_project(tmp_path / "p")
+    for parquet in (root / "datasets/simple/planner_train/data").rglob("*.parquet"):
+        parquet.write_bytes(b"not parquet")
+    with pytest.raises(StageInputError, match="planner_train"):
+        run_stage(open_training_project(root, "train.methods=[bc]"), "pretrain")

@@ -1,0 +1,51 @@
+"""The ``report`` stage through the stage runner on a tiny synthetic project."""
+
+from __future__ import annotations
+
+import json
+
+import pandas as pd
+import pytest
+from eval_factories import SUITE, make_report_project
+
+from bcnav_pipeline.pipeline import Registry, StageInputError, run_stage
+from bcnav_pipeline.project import open_project
+from bcnav_pipeline.stages import report
+
+
+def _project(root):
+    return open_project(root, registry=Registry([report.STAGE]))
+
+
+def test_report_stage_writes_page_metrics_and_figures(tmp_path, monkeypatch) -> None:
+    root = make_report_project(tmp_path, monkeypatch)
+    result = run_stage(_project(root), "report")
+    assert result.status == "ran"
+    html = (root / "reports" / "index.html").read_text()
+    metrics = json.loads((root / "reports" / "metrics.json").read_text())
+    trials = pd.read_parquet(root / "stages" / "evaluate" / SUITE / "trials.parquet")
+    bc = trials[(trials["world"] == "synthetic_train") & (trials["method"] == "bc")]
+    assert metrics[SUITE]["synthetic_train"]["bc"]["success_rate"] == pytest.approx(
+        bc["success"].mean())
+    assert metrics[SUITE]["synthetic_train"]["bc"]["n_trials"] == len(bc)
+    figures = sorted(p.name for p in (root / "reports" / "figures").iterdir())
+    assert figures == [f"{SUITE}_synthetic_test_fig3.png", f"{SUITE}_synthetic_test_fig4.svg",
+                       f"{SUITE}_synthetic_train_fig3.png", f"{SUITE}_synthetic_train_fig4.svg"]
+    assert "data:image/png;base64," in html and "<svg" in html
+    assert "human_eval_raw" in html  # dataset summary
+    run = json.loads((root / "stages" / "report" / "run.json").read_text())
+    assert run["records"]["trials"] == len(trials)
+    # unchanged inputs: skipped; forced rerun: identical metrics
+    assert run_stage(_project(root), "report").status == "skipped"
+    before = (root / "reports" / "metrics.json").read_bytes()
+    run_stage(_project(root), "report", force=True)
+    assert (root / "reports" / "metrics.json").read_bytes() == before
+
+
+def test_report_stage_bad_trials_table_names_the_file(tmp_path, monkeypatch) -> None:
+    root = make_report_project(tmp_path, monkeypatch)
+    path = root / "stages" / "evaluate" / SUITE / "trials.parquet"
+    pd.read_parquet(path).drop(columns=["inv_mhd"]).to_parquet(path)
+    with pytest.raises(StageInputError, match=r"trials\.parquet: missing columns \['inv_mhd'\]"):
+        run_stage(_project(root), "report")
+    assert not (root / "reports" / "index.html").exists()

@@ -1,0 +1,154 @@
+"""Lidar and semantic sensing in pybullet: angle convention, ranges, occlusion, noise."""
+
+import math
+
+import numpy as np
+import pytest
+
+from bcnav_pipeline.config import SimParams
+from bcnav_pipeline.sim import Simulation
+from bcnav_pipeline.worlds import World
+
+
+def _world(obstacles, size=(40.0, 40.0), targets=("target",)):
+    extra = [] if any(o["label"] in targets for o in obstacles) else [
+        {"name": "far_target", "label": "target", "center_xy_m": [39.0, 39.0], "size_xy_m": [0.5, 0.5]}
+    ]
+    return World.model_validate(
+        {
+            "name": "t",
+            "size_xy_m": size,
+            "obstacles": obstacles + extra,
+            "target_labels": list(targets),
+            "tasks": {},
+            "spawn_regions": [],
+        }
+    )
+
+
+def _box(name, label, x, y, sx=1.0, sy=1.0, yaw=0.0):
+    return {"name": name, "label": label, "center_xy_m": [x, y], "size_xy_m": [sx, sy],
+            "yaw_rad": yaw, "height_m": 1.5}
+
+
+@pytest.fixture
+def params():
+    return SimParams()
+
+
+def test_obstacle_ahead_shows_in_beam_0(params):
+    # Robot at (10, 10) facing +y; a box whose near face is 3 m ahead.
+    world = _world([_box("ahead", "crate", 10.0, 13.5)])
+    with Simulation(world, params) as sim:
+        sim.set_pose(10.0, 10.0, math.pi / 2)
+        scan = sim.scan()
+    assert scan.lidar_m.shape == (72,) and scan.lidar_m.dtype == np.float32
+    assert scan.lidar_m[0] == pytest.approx(3.0, abs=1e-3)
+    assert int(np.argmin(scan.lidar_m)) == 0
+    assert scan.lidar_m[18] == pytest.approx(params.lidar.max_range_m)  # nothing on the left
+    assert scan.semantic.sum() == 0  # not a target
+
+
+def test_left_is_beam_18_and_right_is_beam_54(params):
+    # Robot facing +x at (10, 10): left is +y, right is -y.
+    world = _world([_box("left", "crate", 10.0, 12.5), _box("right", "crate", 10.0, 5.5)])
+    with Simulation(world, params) as sim:
+        sim.set_pose(10.0, 10.0, 0.0)
+        scan = sim.scan()
+    assert scan.lidar_m[18] == pytest.approx(2.0, abs=1e-3)
+    assert scan.lidar_m[54] == pytest.approx(4.0, abs=1e-3)
+    assert scan.lidar_m[0] == pytest.approx(params.lidar.max_range_m)
+    # A beam 5 deg CCW of "left" still sees the box face (2 / cos 5 deg).
+    assert scan.lidar_m[19] == pytest.approx(2.0 / math.cos(math.radians(5)), abs=1e-3)
+
+
+def test_lidar_ranges_are_exact_at_oblique_angles(params):
+    world = _world([_box("wall", "wall", 15.0, 10.0, sx=1.0, sy=20.0)])  # face at x = 14.5
+    with Simulation(world, params) as sim:
+        sim.set_pose(10.0, 10.0, 0.0)
+        scan = sim.scan()
+    for beam in (0, 3, 6, 9, 66, 63):
+        angle = math.radians(beam * 5)
+        expected = min(4.5 / math.cos(angle), params.lidar.max_range_m)
+        assert scan.lidar_m[beam] == pytest.approx(expected, abs=1e-3), beam
+
+
+def test_semantic_target_ahead_and_left(params):
+    world = _world([_box("t_ahead", "target", 14.0, 10.0), _box("t_left", "target", 10.0, 14.0)])
+    with Simulation(world, params) as sim:
+        sim.set_pose(10.0, 10.0, 0.0)
+        scan = sim.scan()
+    assert scan.semantic.dtype == np.float32 and scan.semantic.shape == (72,)
+    seen = set(np.flatnonzero(scan.semantic).tolist())
+    assert 0 in seen and 18 in seen
+    assert 36 not in seen and 54 not in seen
+    # A 1 m box 3.5 m away subtends about 16 deg: a handful of segments, not half the circle.
+    assert 4 <= len(seen) <= 14
+
+
+def test_semantic_ignores_non_targets(params):
+    world = _world([_box("crate", "crate", 14.0, 10.0)])
+    with Simulation(world, params) as sim:
+        sim.set_pose(10.0, 10.0, 0.0)
+        scan = sim.scan()
+    assert scan.semantic.sum() == 0.0
+    assert scan.lidar_m[0] == pytest.approx(3.5, abs=1e-3)
+
+
+def test_target_hidden_behind_a_wall_does_not_show(params):
+    hidden = [_box("wall", "wall", 13.0, 10.0, sx=0.3, sy=6.0), _box("t", "target", 16.0, 10.0)]
+    with Simulation(_world(hidden), params) as sim:
+        sim.set_pose(10.0, 10.0, 0.0)
+        scan = sim.scan()
+    assert scan.semantic.sum() == 0.0
+    assert scan.lidar_m[0] == pytest.approx(2.85, abs=1e-3)
+    # The same target without the wall is seen.
+    with Simulation(_world(hidden[1:]), params) as sim:
+        sim.set_pose(10.0, 10.0, 0.0)
+        assert sim.scan().semantic[0] == 1.0
+
+
+def test_semantic_range_limit(params):
+    world = _world([_box("t", "target", 21.0, 10.0)])  # 10.5 m away, beyond 10 m
+    with Simulation(world, params) as sim:
+        sim.set_pose(10.0, 10.0, 0.0)
+        assert sim.scan().semantic.sum() == 0.0
+
+
+def test_semantic_follows_robot_heading(params):
+    world = _world([_box("t", "target", 14.0, 10.0)])  # east of the robot
+    with Simulation(world, params) as sim:
+        sim.set_pose(10.0, 10.0, -math.pi / 2)  # facing south: east is on the left
+        scan = sim.scan()
+    assert scan.semantic[18] == 1.0 and scan.semantic[0] == 0.0
+
+
+def test_lidar_noise_seeded_and_misses_stay_at_max_range(params):
+    world = _world([_box("ahead", "crate", 14.0, 10.0, sy=10.0)])
+    with Simulation(world, params, seed=3) as sim:
+        sim.set_pose(10.0, 10.0, 0.0)
+        clean = sim.scan()
+        a = sim.scan(lidar_noise_std_m=0.05, rng=np.random.default_rng(7))
+        b = sim.scan(lidar_noise_std_m=0.05, rng=np.random.default_rng(7))
+        own = sim.scan(lidar_noise_std_m=0.05)
+    np.testing.assert_array_equal(a.lidar_m, b.lidar_m)
+    hit = clean.lidar_m < params.lidar.max_range_m
+    assert hit.sum() > 5
+    diff = (a.lidar_m - clean.lidar_m)[hit]
+    assert 0.01 < float(np.std(diff)) < 0.12
+    np.testing.assert_array_equal(a.lidar_m[~hit], clean.lidar_m[~hit])
+    assert not np.array_equal(own.lidar_m, clean.lidar_m)
+    assert float(a.lidar_m.max()) <= params.lidar.max_range_m
+
+
+def test_scan_in_a_builtin_world_sees_the_blue_box():
+    from bcnav_pipeline.worlds import load_world
+
+    world = load_world("simple_train")
+    task = world.tasks["human_1"]
+    with Simulation(world, SimParams()) as sim:
+        sim.set_pose(*task.start_xy_m, task.start_yaw_rad)
+        scan = sim.scan()
+    # The blue box (y = 5.0) is 3.5 m ahead of the start (y = 1.5) and target-labelled.
+    assert scan.lidar_m[0] == pytest.approx(3.5, abs=1e-2)
+    assert scan.semantic[0] == 1.0
