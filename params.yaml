@@ -28,7 +28,13 @@ sim:
     num_segments: 72
     camera_hfov_deg: 120.0
     max_range_m: 10.0
-    rays_per_segment: 3
+    rays_per_segment: 2
+    camera_mount_height_m: 0.35
+  dynamic:
+    physics_rate_hz: 240.0
+    wheel_radius_m: 0.17775
+    track_width_m: 1.5
+    wheel_max_torque_nm: 60.0
 features:
   stack_size: 2
   bearing_bins: 20
@@ -63,7 +69,9 @@ ingest:
   source: scripted
   raw_dir: datasets/raw
   demos_per_task: 4
+  eval_demos_per_task: 4
   seed: 0
+  workers: 1
   max_speed_mps: 2.0
   max_jump_m: 0.5
   scripted:
@@ -72,6 +80,10 @@ ingest:
     speed_jitter_mps: 0.08
     heading_jitter_rad: 0.05
     reaction_lag_s: 0.3
+    lookahead_m: 1.2
+    goal_tolerance_m: 0.3
+    max_duration_s: 300.0
+    max_attempts: 5
 segment:
   displacement_m: 2.0
 augment:
@@ -90,13 +102,13 @@ train:
     batch_size: 9
     learning_rate: 0.001
     validation_fraction: 0.0
-    max_control_frames_per_epoch: 6000
+    max_control_frames_per_epoch: 3000
   finetune:
     epochs: 50
     batch_size: 9
     learning_rate: 0.001
     validation_fraction: 0.0
-    max_control_frames_per_epoch: 6000
+    max_control_frames_per_epoch: 3000
   num_threads: 1
   workers: 2
   checkpoint_every_epochs: 10

@@ -64,9 +64,7 @@ def world_to_robot(points_xy: np.ndarray, pose_xyyaw: np.ndarray) -> np.ndarray:
     return (pts - np.array([x, y])) @ rot_inv.T
 
 
-def class_to_world_waypoint(
-    cls: int, pose_xyyaw: np.ndarray, params: ActionParams
-) -> np.ndarray:
+def class_to_world_waypoint(cls: int, pose_xyyaw: np.ndarray, params: ActionParams) -> np.ndarray:
     """The waypoint of class ``cls`` for a robot at ``pose_xyyaw``, in the world frame (2,)."""
     return robot_to_world(class_to_robot_waypoint(cls, params), pose_xyyaw)
 
@@ -108,9 +106,7 @@ def nearest_class(displacement_robot_xy: np.ndarray, params: ActionParams) -> in
     return nearest_class_to_angle(math.atan2(dy, dx), params)
 
 
-def nearest_class_world(
-    target_world_xy: np.ndarray, pose_xyyaw: np.ndarray, params: ActionParams
-) -> int:
+def nearest_class_world(target_world_xy: np.ndarray, pose_xyyaw: np.ndarray, params: ActionParams) -> int:
     """Class nearest to a world-frame target point seen from ``pose_xyyaw``."""
     return nearest_class(world_to_robot(target_world_xy, pose_xyyaw), params)
 

@@ -95,10 +95,14 @@ class SimParams(_Section):
     motion_model: Literal["kinematic", "dynamic"] = Field(
         "kinematic", description="'kinematic' unicycle integration or 'dynamic' URDF wheels."
     )
-    robot: RobotParams = Field(default_factory=RobotParams)
-    lidar: LidarParams = Field(default_factory=LidarParams)
-    semantic: SemanticParams = Field(default_factory=SemanticParams)
-    dynamic: DynamicParams = Field(default_factory=DynamicParams)
+    robot: RobotParams = Field(default_factory=RobotParams, description="Husky geometry and limits.")
+    lidar: LidarParams = Field(default_factory=LidarParams, description="72-beam 360 deg lidar.")
+    semantic: SemanticParams = Field(
+        default_factory=SemanticParams, description="Four corner cameras -> 72-segment vector."
+    )
+    dynamic: DynamicParams = Field(
+        default_factory=DynamicParams, description="Husky URDF wheel control (motion_model dynamic)."
+    )
 
 
 class FeatureParams(_Section):
@@ -141,7 +145,10 @@ class LocalPlannerParams(_Section):
     goal_tolerance_m: float = Field(0.25, gt=0, description="Waypoint reached within [m].")
     timeout_s: float = Field(15.0, gt=0, description="Give up on a waypoint after [s].")
     path_distance_bias: float = Field(1.0, ge=0, description="Weight of distance to waypoint.")
-    obstacle_cost_bias: float = Field(0.02, ge=0, description="Weight of costmap cost.")
+    obstacle_cost_bias: float = Field(
+        0.005, ge=0, description="Weight of the costmap cost gained along an arc [1/cost unit]; "
+        "0.005 makes a lethal-adjacent arc (252) weigh like 1.26 m of goal distance."
+    )
     heading_bias: float = Field(0.3, ge=0, description="Weight of heading error.")
     footprint_padding_m: float = Field(
         0.03, ge=0, description="Clearance kept beyond the footprint's covering circles [m]."
@@ -155,8 +162,8 @@ class GlobalPlannerParams(_Section):
     """Cost-aware grid planner (nav/global_planner): Dijkstra potential from the goal."""
 
     resolution_m: float = Field(
-        0.1, gt=0, le=1.0, description="Planning-grid cell size [m] (coarser than the costmap "
-        "for speed: ~5 ms per plan on the 62x31 m world at 0.1 m)."
+        0.1, gt=0, le=1.0, description="Planning-grid cell size [m], coarser than the costmap "
+        "for speed (62x31 m world at 0.1 m: ~15-25 ms per new goal, ~0.1 ms per re-plan)."
     )
     cost_weight: float = Field(
         3.0, ge=0, description="Edge cost = length * (1 + cost_weight * cost/252) [-]."
@@ -224,7 +231,10 @@ class IngestParams(_Section):
         4, ge=0, description="Scripted held-out reference demonstrations per eval task [-]."
     )
     seed: int = Field(0, ge=0, description="Seed of the scripted stand-in.")
-    workers: int = Field(2, ge=1, description="Processes for scripting and re-simulating demos.")
+    workers: int = Field(
+        1, ge=1, description="Processes for scripting and re-simulating demos (a demo takes "
+        "~0.2 s, so 1 beats a spawn pool on small runs) [-]."
+    )
     max_speed_mps: float = Field(2.0, gt=0, description="Faster recordings are rejected [m/s].")
     max_jump_m: float = Field(0.5, gt=0, description="Larger pose jumps are teleports [m].")
     scripted: ScriptedHumanParams = Field(default_factory=ScriptedHumanParams)
@@ -253,11 +263,12 @@ class TrainPhaseParams(_Section):
         0.0, ge=0, lt=1, description="Share of episodes held out for validation, in [0, 1)."
     )
     max_control_frames_per_epoch: int | None = Field(
-        6000,
+        3000,
         ge=1,
         description=(
             "Control-rate baselines only: each epoch trains on a fresh random subset of at most "
-            "this many control frames (null: all). Decision-rate methods always use every sample."
+            "this many control frames (null: all), about the decision samples bc sees per epoch, "
+            "so every method gets the same step budget. Decision-rate methods use every sample."
         ),
     )
 
@@ -333,17 +344,17 @@ class Params(_Section):
         },
         description="Suites by name; stages loop over them.",
     )
-    sim: SimParams = Field(default_factory=SimParams)
-    features: FeatureParams = Field(default_factory=FeatureParams)
-    actions: ActionParams = Field(default_factory=ActionParams)
-    nav: NavParams = Field(default_factory=NavParams)
-    generate: GenerateParams = Field(default_factory=GenerateParams)
-    ingest: IngestParams = Field(default_factory=IngestParams)
-    segment: SegmentParams = Field(default_factory=SegmentParams)
-    augment: AugmentParams = Field(default_factory=AugmentParams)
-    train: TrainParams = Field(default_factory=TrainParams)
-    evaluate: EvaluateParams = Field(default_factory=EvaluateParams)
-    report: ReportParams = Field(default_factory=ReportParams)
+    sim: SimParams = Field(default_factory=SimParams, description="pybullet simulation and sensors.")
+    features: FeatureParams = Field(default_factory=FeatureParams, description="State features (paper §3.1).")
+    actions: ActionParams = Field(default_factory=ActionParams, description="Waypoint classes (paper §3.2).")
+    nav: NavParams = Field(default_factory=NavParams, description="The classical navigation stack.")
+    generate: GenerateParams = Field(default_factory=GenerateParams, description="Stage generate_planner_demos.")
+    ingest: IngestParams = Field(default_factory=IngestParams, description="Stage ingest_human_demos.")
+    segment: SegmentParams = Field(default_factory=SegmentParams, description="Stage segment.")
+    augment: AugmentParams = Field(default_factory=AugmentParams, description="Stage augment.")
+    train: TrainParams = Field(default_factory=TrainParams, description="Stages pretrain and finetune.")
+    evaluate: EvaluateParams = Field(default_factory=EvaluateParams, description="Stage evaluate.")
+    report: ReportParams = Field(default_factory=ReportParams, description="Stage report.")
 
     @model_validator(mode="after")
     def _suites_nonempty(self) -> "Params":

@@ -53,7 +53,7 @@ def bearing_bin(bearing_rad: float, bins: int = DEFAULT_BEARING_BINS) -> int:
     higher (CCW) bin."""
     width_rad = 2 * math.pi / bins
     turns = (float(bearing_rad) % (2 * math.pi)) / width_rad
-    return int(math.floor(turns + 0.5)) % bins
+    return math.floor(turns + 0.5) % bins
 
 
 def encode_bearing(bearing_rad: float, bins: int = DEFAULT_BEARING_BINS) -> np.ndarray:
@@ -73,8 +73,7 @@ def decode_bearing(encoded: np.ndarray) -> float:
     encoded = np.asarray(encoded)
     bins = encoded.shape[-1]
     if not np.any(encoded):
-        raise ValueError("an all-zero bearing encoding (e.g. a zero-initialised stack slot) "
-                         "has no bearing")
+        raise ValueError("an all-zero bearing encoding (e.g. a zero-initialised stack slot) has no bearing")
     return float(wrap_angle_rad(int(np.argmax(encoded)) * 2 * math.pi / bins))
 
 
@@ -112,6 +111,19 @@ class State:
     semantic: np.ndarray  # (72,) 0/1
     bearing_rad: float  # goal bearing in (-pi, pi]
     distance_m: float  # goal distance [m]
+
+
+def make_state(
+    lidar_m: np.ndarray, semantic: np.ndarray, pose_xyyaw: np.ndarray, goal_xy: np.ndarray
+) -> State:
+    """A :class:`State` from one scan (e.g. ``Simulation.scan()``), the robot pose and the goal."""
+    bearing_rad, distance_m = goal_features(pose_xyyaw, goal_xy)
+    return State(
+        lidar_m=np.asarray(lidar_m, dtype=np.float32),
+        semantic=np.asarray(semantic, dtype=np.float32),
+        bearing_rad=bearing_rad,
+        distance_m=distance_m,
+    )
 
 
 def rotate_state(state: State, yaw_offset_rad: float) -> State:
@@ -158,7 +170,7 @@ class StateStack:
         self.reset()
 
     @classmethod
-    def from_params(cls, params: FeatureParams, num_beams: int = NUM_BEAMS) -> "StateStack":
+    def from_params(cls, params: FeatureParams, num_beams: int = NUM_BEAMS) -> StateStack:
         """A stack with ``params.stack_size`` slots and ``params.bearing_bins`` bearing bins."""
         return cls(m=params.stack_size, num_beams=num_beams, bearing_bins=params.bearing_bins)
 
@@ -191,8 +203,9 @@ class StateStack:
         )
 
 
-def stack_states(states: list[State], m: int = 2, bearing_bins: int = DEFAULT_BEARING_BINS
-                 ) -> list[StackedState]:
+def stack_states(
+    states: list[State], m: int = 2, bearing_bins: int = DEFAULT_BEARING_BINS
+) -> list[StackedState]:
     """Stacked states of a whole episode, in order (what a StateStack returns after each push)."""
     if not states:
         return []

@@ -549,9 +549,10 @@ def run_stage(
             reasons = ["forced"]
         missing_inputs = [p for p in stage.inputs(project.params) if not (project.root / p).exists()]
         if missing_inputs:
-            raise StageInputError(
-                f"stage {name}: missing input(s) {', '.join(missing_inputs)}; run the upstream stages first"
-            )
+            producers = project.registry.producers(project.params)
+            upstream = sorted({producers[o] for o in producers for p in missing_inputs if _path_covers(o, p)})
+            hint = f"; run {', '.join(upstream)} first" if upstream else "; no stage writes it, so it must be provided"
+            raise StageInputError(f"stage {name}: missing input(s) {', '.join(missing_inputs)}{hint}")
         fingerprint = project.fingerprint(stage)
         tmp_root = project.root / TMP_DIRNAME / f"{name}-{os.getpid()}-{uuid.uuid4().hex[:8]}"
         tmp_root.mkdir(parents=True)

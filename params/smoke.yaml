@@ -5,6 +5,7 @@ generate:
   workers: 1
 ingest:
   demos_per_task: 1
+  eval_demos_per_task: 1
 train:
   seeds: [0]
   pretrain:

@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
+import atexit
 import importlib
 import os
 import shutil
 import sys
+import tempfile
 from pathlib import Path
 
 import pytest
@@ -16,6 +18,11 @@ os.environ.setdefault("HF_HUB_OFFLINE", "1")
 os.environ.setdefault("HF_DATASETS_OFFLINE", "1")
 os.environ.setdefault("DVC_NO_ANALYTICS", "1")
 os.environ.setdefault("MPLBACKEND", "Agg")
+# LeRobotDataset loads copy parquet into the datasets cache; keep the tests' copies out of ~/.cache.
+if "HF_DATASETS_CACHE" not in os.environ:
+    _hf_cache = tempfile.mkdtemp(prefix="bcnav-test-hf-datasets-")
+    os.environ["HF_DATASETS_CACHE"] = _hf_cache
+    atexit.register(shutil.rmtree, _hf_cache, True)
 
 
 @pytest.fixture

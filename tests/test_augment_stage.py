@@ -4,15 +4,32 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from test_segment_stage import SUITE, build_raw_project
+
+
+def test_episode_level_docstring_example_holds():
+    import doctest
+
+    import bcnav_pipeline.transforms.episodes as episodes_module
+
+    result = doctest.testmod(episodes_module)
+    assert result.attempted > 0 and result.failed == 0
 
 from bcnav_pipeline.constants import (
-    ACTION, FRAME_TYPE, FRAME_TYPES, OBS_BEARING_STACK, OBS_DISTANCE_STACK, OBS_GOAL,
-    OBS_LIDAR, OBS_LIDAR_STACK, OBS_SEMANTIC_STACK, OBS_STATE,
+    ACTION,
+    FRAME_TYPE,
+    FRAME_TYPES,
+    OBS_BEARING_STACK,
+    OBS_DISTANCE_STACK,
+    OBS_GOAL,
+    OBS_LIDAR,
+    OBS_LIDAR_STACK,
+    OBS_SEMANTIC_STACK,
+    OBS_STATE,
 )
 from bcnav_pipeline.data.reader import load_lerobot, read_episodes
 from bcnav_pipeline.data.stats import check_stats, load_stored_stats
 from bcnav_pipeline.pipeline import run_stage
-from test_segment_stage import SUITE, build_raw_project
 
 
 @pytest.fixture(scope="module")

@@ -185,3 +185,9 @@ def test_read_episodes_selects_episodes_and_keys(tmp_path):
     assert picked[0].metadata.extra == {"episode": 2, "note": "synthetic"}
     with pytest.raises(ValueError, match="unknown feature keys"):
         read_episodes(root, keys=["observation.camera"])
+
+
+def test_an_empty_episode_list_is_an_error(tmp_path):
+    with pytest.raises(ValueError, match="no episodes to write"):
+        write_dataset(tmp_path / "ds", "bcnav/empty", 10, KIND_FEATURES["raw"](), [])
+    assert not (tmp_path / "ds").exists()

@@ -54,10 +54,10 @@ def test_list_shows_every_dataset_with_counts_sources_and_size(project):
     result = run("list", "--root", str(project))
     assert result.exit_code == 0, result.output
     lines = result.output.splitlines()
-    assert lines[0].split() == ["dataset", "episodes", "frames", "fps", "sources", "size"]
+    assert lines[0].split() == ["dataset", "episodes", "frames", "fps", "sources", "size", "path"]
     human = next(line for line in lines if line.startswith("simple/human_train"))
     assert human.split()[1:5] == ["4", "14", "10", "scripted:2,"]
-    assert "teleop:2" in human and "KiB" in human
+    assert "teleop:2" in human and "KiB" in human and human.endswith("datasets/simple/human_train")
     planner = next(line for line in lines if line.startswith("simple/planner_raw"))
     assert planner.split()[1:5] == ["3", "15", "10", "planner:3"]
     assert lines[-1].startswith("2 datasets under")
@@ -148,7 +148,10 @@ def test_validate_lists_every_reason_and_exits_2(tmp_path):
     assert "episode 0: timestamp at frame 2 is off frame_index/fps by 0.05 s" in out
     assert "episode 1: frame_index is not contiguous 0..4" in out
     assert "episode 1: metadata 'source' is None" in out
-    assert "stats['observation.lidar']: stored max, mean, q50, q90, q99, std differ from recomputed" in out
+    assert (
+        "stats['observation.lidar']: stored max, mean, " in out
+        and "differ from recomputed (max |diff| 991)" in out
+    )
     assert "stats['frame_index']: stored max," in out
     assert len(validate_dataset(root, load_check=False)) == len(
         [line for line in out.splitlines() if line.startswith("  - ")]
@@ -209,3 +212,35 @@ def test_push_rejects_a_malformed_repo_id(project):
 def test_loaded_lerobot_matches_values(project):
     dataset = load_lerobot(project / "datasets/simple/planner_raw")
     assert np.isfinite(dataset[0][OBS_LIDAR].numpy()).all()
+
+
+def test_info_falls_back_to_the_producing_stages_run_json(tmp_path):
+    root = tmp_path / "project"
+    make_dataset(
+        root / "datasets/urban/planner_raw",
+        "raw",
+        num_episodes=1,
+        num_frames=2,
+        provenance={"suite": "urban"},
+    )
+    run_file = root / "stages" / "generate_planner_demos" / "run.json"
+    run_file.parent.mkdir(parents=True)
+    run_json = {
+        "stage": "generate_planner_demos",
+        "git_sha": "1234567" + "0" * 33,
+        "git_dirty": True,
+        "params": {"generate": {"episodes_per_suite": 2}},
+        "outputs": ["datasets/simple/planner_raw", "datasets/urban/planner_raw"],
+    }
+    run_file.write_text(json.dumps(run_json))
+    result = run("info", "urban/planner_raw", "--root", str(root))
+    assert result.exit_code == 0, result.output
+    assert "stage       generate_planner_demos" in result.output
+    assert "git sha     1234567" in result.output
+
+    from bcnav_pipeline.data.card import card_description
+    from bcnav_pipeline.data.catalog import describe
+
+    card = card_description(describe(root / "datasets/urban/planner_raw", root))
+    assert "`1234567" in card and "(uncommitted changes)" in card and "episodes_per_suite: 2" in card
+    assert "| `action` | float32 | (2,) | commanded v [m/s], omega [rad/s] |" in card

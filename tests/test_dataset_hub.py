@@ -130,7 +130,7 @@ def test_push_to_a_loopback_hub_then_reload_as_lerobot_dataset(tmp_path, project
         assert any(p.startswith("data/chunk-000/") for p in files)
         card = files["README.md"].decode()
         assert "### How it was made" in card and f"`{GIT_SHA}`" in card
-        assert "scripted (2 episodes), teleop (1 episodes)" in card
+        assert "scripted (2 episodes), teleop (1 episode)" in card
         assert "ingest_human_demos" in card and "seed: 5" in card
         assert "| `observation.lidar` | float32 | (72,) |" in card
         front = hub.validated_cards[-1]

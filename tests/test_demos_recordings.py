@@ -27,7 +27,7 @@ WORLD = World.model_validate({
     "tasks": {"h1": {"kind": "human", "start_xy_m": [1.0, 1.0], "goal_xy_m": [8.0, 1.0]}},
     "spawn_regions": [{"min_xy_m": [0.5, 0.5], "max_xy_m": [9.5, 3.0]}],
 })
-LIMITS = dict(max_speed_mps=2.0, max_jump_m=0.5, displacement_m=2.0)
+LIMITS = {"max_speed_mps": 2.0, "max_jump_m": 0.5, "displacement_m": 2.0}
 
 
 def _straight(n=41, speed=0.5, rate=10.0, **kw):
@@ -150,12 +150,12 @@ def _write_bag(path: Path, ros1: bool, with_twist: bool = True, with_scan: bool 
         from rosbags.rosbag1 import Writer
         writer = Writer(path)
         ser = store.serialize_ros1
-        hdr = lambda s, ns: Header(seq=0, stamp=Time(sec=s, nanosec=ns), frame_id="odom")  # noqa
+        hdr = lambda s, ns: Header(seq=0, stamp=Time(sec=s, nanosec=ns), frame_id="odom")
     else:
         from rosbags.rosbag2 import Writer
         writer = Writer(path, version=9)
         ser = store.serialize_cdr
-        hdr = lambda s, ns: Header(stamp=Time(sec=s, nanosec=ns), frame_id="odom")  # noqa
+        hdr = lambda s, ns: Header(stamp=Time(sec=s, nanosec=ns), frame_id="odom")
     with writer:
         c_odom = writer.add_connection("/odom", Odom.__msgtype__, typestore=store)
         c_cmd = writer.add_connection("/cmd_vel", Twist.__msgtype__, typestore=store)

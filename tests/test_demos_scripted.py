@@ -52,7 +52,7 @@ def _drive(params: ScriptedHumanParams, seed: int = 0, sim=None, goal=(8.0, 1.0)
 
 def test_drives_continuously_at_the_control_rate_to_the_goal():
     params = ScriptedHumanParams()
-    out, sim = _drive(params)
+    out, _ = _drive(params)
     assert out.outcome == "success"
     np.testing.assert_allclose(np.diff(out.t_s), 0.1)
     assert math.dist(out.poses_xyyaw[-1, :2], (8.0, 1.0)) <= params.goal_tolerance_m
@@ -67,10 +67,10 @@ def test_drives_continuously_at_the_control_rate_to_the_goal():
 
 
 def test_reaction_lag_delays_the_first_command():
-    out, sim = _drive(ScriptedHumanParams(reaction_lag_s=0.5))
+    _, sim = _drive(ScriptedHumanParams(reaction_lag_s=0.5))
     assert [c[0] for c in sim.commands[:5]] == [0.0] * 5
     assert sim.commands[5][0] > 0.0
-    out0, sim0 = _drive(ScriptedHumanParams(reaction_lag_s=0.0))
+    _, sim0 = _drive(ScriptedHumanParams(reaction_lag_s=0.0))
     assert sim0.commands[0][0] > 0.0
 
 

@@ -14,11 +14,27 @@ from typer.testing import CliRunner
 
 from bcnav_pipeline.config import RobotParams
 from bcnav_pipeline.demos.teleop import (
-    KEY_IS_DOWN, KEY_LEFT, KEY_RIGHT, KEY_UP, KEY_WAS_TRIGGERED, ScriptedKeys, TeleopState,
-    handle_keys, teleop_session,
+    KEY_IS_DOWN,
+    KEY_LEFT,
+    KEY_RIGHT,
+    KEY_UP,
+    KEY_WAS_TRIGGERED,
+    ScriptedKeys,
+    TeleopState,
+    handle_keys,
+    teleop_session,
 )
 
 ROBOT = RobotParams()
+
+
+def test_docstring_examples_hold():
+    import doctest
+
+    import bcnav_pipeline.demos.teleop as teleop_module
+
+    result = doctest.testmod(teleop_module)
+    assert result.attempted > 0 and result.failed == 0
 
 
 def test_key_handling_signs_and_speed_steps():
@@ -98,8 +114,13 @@ def test_cli_teleop_headless_records_an_ingestable_recording(tmp_path, monkeypat
     monkeypatch.chdir(tmp_path)
     (tmp_path / "keys.json").write_text(json.dumps([[5, "w"], [40, "^"], [1, "q"]]))
     result = _run("teleop", "--world", "simple_train", "--task", "human_1", "--out", "raw",
-                  "--keys", "keys.json", "--name", "drive1")
+                  "--keys", "keys.json", "--name", "drive1", "--dataset", "episode")
     assert result.exit_code == 0, result.output
+    from bcnav_pipeline.data.reader import load_lerobot, read_episodes
+
+    assert load_lerobot(tmp_path / "episode").num_frames == 46
+    (episode,) = read_episodes(tmp_path / "episode")
+    assert episode.metadata.source == "teleop" and episode.metadata.task_id == "human_1"
     path = tmp_path / "raw/simple_train/human_1/drive1.teleop.parquet"
     table = pd.read_parquet(path)
     assert list(table.columns) == ["t", "x", "y", "yaw", "v", "omega"] and len(table) == 46
@@ -137,7 +158,7 @@ def test_cli_layout_explains_the_folders():
 
 @pytest.mark.skipif(not os.environ.get("DISPLAY"), reason="needs a display (e.g. xvfb-run)")
 def test_gui_viewer_opens_and_follows_the_robot():
-    from bcnav_pipeline.demos.teleop_gui import PybulletViewer
+    from bcnav_pipeline.sim.teleop_gui import PybulletViewer
     from bcnav_pipeline.worlds.loader import load_world
 
     viewer = PybulletViewer(load_world("simple_train"), ROBOT)

@@ -128,3 +128,12 @@ def test_rotate_state_plus_45_is_roll_minus_9():
     assert right.bearing_rad == pytest.approx(math.radians(45))
     back = rotate_state(left, math.radians(-45))
     np.testing.assert_array_equal(back.lidar_m, lidar)
+
+
+def test_make_state_from_scan_pose_and_goal():
+    from bcnav_pipeline.features import make_state
+
+    state = make_state(np.ones(72), np.zeros(72), np.array([0.0, 0.0, math.pi / 2]), np.array([-2.0, 0.0]))
+    assert state.bearing_rad == pytest.approx(math.pi / 2)
+    assert state.distance_m == pytest.approx(2.0)
+    assert state.lidar_m.dtype == np.float32

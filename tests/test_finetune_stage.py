@@ -3,10 +3,10 @@
 from __future__ import annotations
 
 import torch
+from test_pretrain_stage import make_training_project, open_training_project
 
 from bcnav_pipeline.pipeline import run_stage
 from bcnav_pipeline.training import load_checkpoint
-from test_pretrain_stage import make_training_project, open_training_project
 
 
 def test_finetune_declares_pretrain_checkpoints_as_inputs(tmp_path):

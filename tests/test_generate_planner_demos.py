@@ -4,6 +4,7 @@ LeRobot loading, stats, dropped episodes, and byte-identical output for 1 and 2 
 from __future__ import annotations
 
 import dataclasses
+import itertools
 import json
 import math
 from pathlib import Path
@@ -14,13 +15,13 @@ import pytest
 pytest.importorskip("pybullet")
 pytest.importorskip("lerobot")
 
-from bcnav_pipeline.config import Params, SuiteParams  # noqa: E402
-from bcnav_pipeline.constants import ACTION, OBS_LIDAR, OBS_STATE, WAYPOINT_CLASS  # noqa: E402
-from bcnav_pipeline.data.reader import load_lerobot, read_episodes  # noqa: E402
-from bcnav_pipeline.data.stats import check_stats  # noqa: E402
-from bcnav_pipeline.demos import planner as planner_demos  # noqa: E402
-from bcnav_pipeline.pipeline import Project, Registry, run_stage  # noqa: E402
-from bcnav_pipeline.stages import generate_planner_demos as stage  # noqa: E402
+from bcnav_pipeline.config import Params, SuiteParams
+from bcnav_pipeline.constants import ACTION, OBS_LIDAR, OBS_STATE, WAYPOINT_CLASS
+from bcnav_pipeline.data.reader import load_lerobot, read_episodes
+from bcnav_pipeline.data.stats import check_stats
+from bcnav_pipeline.demos import planner as planner_demos
+from bcnav_pipeline.pipeline import Project, Registry, run_stage
+from bcnav_pipeline.stages import generate_planner_demos as stage
 
 SUITE = "simple"
 
@@ -63,7 +64,7 @@ def test_stage_writes_a_loadable_planner_dataset(tmp_path):
         np.testing.assert_allclose(frames[OBS_STATE][0], meta.start, atol=1e-5)
         assert frames[OBS_LIDAR].shape == (n, 72) and frames[ACTION].shape == (n, 2)
         dec = meta.extra["decision_frames"]
-        assert dec[0] == 0 and all(b > a for a, b in zip(dec, dec[1:])) and dec[-1] < n
+        assert dec[0] == 0 and all(b > a for a, b in itertools.pairwise(dec)) and dec[-1] < n
         assert meta.extra["num_decisions"] == len(dec)
         assert set(np.unique(frames[WAYPOINT_CLASS])) <= set(range(9))
         # the last frame is within one control step of the goal tolerance

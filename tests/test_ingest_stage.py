@@ -11,15 +11,15 @@ import pytest
 
 pytest.importorskip("pybullet")
 
-from bcnav_pipeline.config import Params, SuiteParams  # noqa: E402
-from bcnav_pipeline.constants import ACTION, OBS_LIDAR, OBS_SEMANTIC, OBS_STATE, WAYPOINT_CLASS  # noqa: E402
-from bcnav_pipeline.data.reader import load_lerobot, read_episodes  # noqa: E402
-from bcnav_pipeline.data.stats import check_stats, load_stored_stats  # noqa: E402
-from bcnav_pipeline.demos.jobs import ScriptJob, run_script_job  # noqa: E402
-from bcnav_pipeline.demos.pose_log import write_pose_log  # noqa: E402
-from bcnav_pipeline.pipeline import Project, Registry, StageInputError, run_stage  # noqa: E402
-from bcnav_pipeline.stages import ingest_human_demos  # noqa: E402
-from bcnav_pipeline.worlds.loader import load_world  # noqa: E402
+from bcnav_pipeline.config import Params, SuiteParams
+from bcnav_pipeline.constants import ACTION, OBS_LIDAR, OBS_SEMANTIC, OBS_STATE, WAYPOINT_CLASS
+from bcnav_pipeline.data.reader import load_lerobot, read_episodes
+from bcnav_pipeline.data.stats import check_stats, load_stored_stats
+from bcnav_pipeline.demos.jobs import ScriptJob, run_script_job
+from bcnav_pipeline.demos.pose_log import write_pose_log
+from bcnav_pipeline.pipeline import Project, Registry, StageInputError, run_stage
+from bcnav_pipeline.stages import ingest_human_demos
+from bcnav_pipeline.worlds.loader import load_world
 
 
 def _params(**ingest) -> Params:
@@ -104,13 +104,28 @@ def _raw_folder(root, params):
     return raw
 
 
+def _add_ros2_bag(raw):
+    """A ROS 2 bag (odometry 0.8 m/s along +x from (1, 1), /cmd_vel, /scan) for human_3."""
+    from test_demos_recordings import _write_bag
+
+    (raw / "simple_train" / "human_3").mkdir(parents=True)
+    _write_bag(raw / "simple_train" / "human_3" / "bag1", ros1=False)
+
+
 def test_recordings_source_reads_the_raw_layout(tmp_path):
     params = _params(source="recordings")
     raw = _raw_folder(tmp_path, params)
+    _add_ros2_bag(raw)
     run_stage(_project(tmp_path, params), "ingest_human_demos")
     human = read_episodes(tmp_path / "datasets/simple/human_raw")
     assert [(e.metadata.task_id, e.metadata.source, e.metadata.seed) for e in human] == [
-        ("human_1", "csv", None), ("human_2", "csv", None)]
+        ("human_1", "csv", None), ("human_2", "csv", None), ("human_3", "rosbag", None)]
+    bag = human[2]
+    assert bag.metadata.extra["lidar"] == "recorded"
+    assert bag.num_frames == 31  # 3.0 s resampled at 10 Hz
+    # Scans every 0.5 s with ranges 2.0 + k/10, held until the next scan.
+    np.testing.assert_allclose(bag.frames[OBS_LIDAR][[0, 4, 5, 30], 0], [2.0, 2.0, 2.5, 5.0])
+    np.testing.assert_allclose(bag.frames[ACTION][:-1], [[0.8, 0.1]] * 30, atol=1e-6)
     assert human[0].metadata.extra["recording"] == "datasets/raw/simple/simple_train/human_1/run1.csv"
     evals = read_episodes(tmp_path / "datasets/simple/human_eval_raw")
     assert [(e.metadata.world, e.metadata.task_id) for e in evals] == [("simple_test", "eval_1")]

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 import math
 from types import SimpleNamespace
 
@@ -10,7 +11,12 @@ import numpy as np
 from bcnav_pipeline.actions import class_to_world_waypoint, nearest_class_world
 from bcnav_pipeline.config import Params
 from bcnav_pipeline.constants import (
-    ACTION, OBS_GOAL, OBS_LIDAR, OBS_SEMANTIC, OBS_STATE, WAYPOINT_CLASS,
+    ACTION,
+    OBS_GOAL,
+    OBS_LIDAR,
+    OBS_SEMANTIC,
+    OBS_STATE,
+    WAYPOINT_CLASS,
 )
 from bcnav_pipeline.demos.planner import choose_class, run_planner_demo
 from bcnav_pipeline.nav.sampling import sample_start_goal
@@ -95,9 +101,9 @@ def test_demo_reaches_the_goal_through_the_door_and_records_every_frame():
     assert f[OBS_STATE][:, 1].max() > 4.0  # went through the door
     # decisions: start at frame 0, increase, one class per decision, velocity limits hold
     dec = result.decision_frames
-    assert dec[0] == 0 and all(b > a for a, b in zip(dec, dec[1:]))
+    assert dec[0] == 0 and all(b > a for a, b in itertools.pairwise(dec))
     bounds = dec + [n]
-    for k, (a, b) in enumerate(zip(bounds, bounds[1:])):
+    for k, (a, b) in enumerate(itertools.pairwise(bounds)):
         assert (f[WAYPOINT_CLASS][a:b, 0] == result.decision_classes[k]).all()
     assert f[ACTION][:, 0].max() <= p.sim.robot.max_speed_mps + 1e-6
     assert np.abs(f[ACTION][:, 1]).max() <= p.sim.robot.max_yaw_rate_radps + 1e-6

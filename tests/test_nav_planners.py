@@ -44,7 +44,10 @@ def unicycle(pose, v, w, dt=DT_S):
                      y + v * dt * math.sin(th + w * dt / 2), th + w * dt])
 
 
-def rect_hits_obstacle(world: World, pose, robot=RobotParams()) -> bool:
+ROBOT = RobotParams()
+
+
+def rect_hits_obstacle(world: World, pose, robot: RobotParams = ROBOT) -> bool:
     """Exact test: does the robot rectangle at ``pose`` overlap an axis-aligned box?"""
     xs, ys = np.meshgrid(np.linspace(-robot.length_m / 2, robot.length_m / 2, 25),
                          np.linspace(-robot.width_m / 2, robot.width_m / 2, 17))

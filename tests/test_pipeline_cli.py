@@ -61,7 +61,7 @@ def test_params_file_layers(fake_project, tmp_path):
         (["stage", "run", "all", "-S", "generate.sed=1"], 2, "unknown key 'generate.sed'"),
         (["stage", "run", "all", "-S", "generate.seed"], 2, "expected key.path=value"),
         (["stage", "frobnicate"], 2, "No such command"),
-        (["stage", "run", "total"], 2, "missing input(s) datasets/fake/numbers.json"),
+        (["stage", "run", "total"], 2, "missing input(s) datasets/fake/numbers.json; run numbers first"),
     ],
 )
 def test_bad_usage_exits_2(fake_project, args, code, message):

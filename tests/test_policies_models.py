@@ -110,8 +110,8 @@ def test_bojarski_layer_shapes_and_count():
         x = layer(x)
         dense_shapes.append(tuple(x.shape))
     assert dense_shapes[0::2] == [(B, 100), (B, 50), (B, 10), (B, 2)]
-    convs = (24 * 4 * 5 + 24) + (36 * 24 * 5 + 36) + (48 * 36 * 5 + 48) + (64 * 48 * 3 + 64) + (
-        64 * 64 * 3 + 64
+    convs = (
+        (24 * 4 * 5 + 24) + (36 * 24 * 5 + 36) + (48 * 36 * 5 + 48) + (64 * 48 * 3 + 64) + (64 * 64 * 3 + 64)
     )
     dense = (128 * 100 + 100) + (100 * 50 + 50) + (50 * 10 + 10) + (10 * 2 + 2)
     assert convs == 35180 and dense == 18482

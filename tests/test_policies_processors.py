@@ -40,6 +40,7 @@ def test_bc_stats_and_inputs():
     assert stats[OBS_DISTANCE_STACK]["mean"] == [3.5]
     policy = make_policy("bc", config, stats)
     lidar, semantic, bearing, distance = policy.processor.inputs(cols)
+    assert semantic.shape == (4, 2, 72) and bearing.shape == (4, 2, 20)
     assert lidar.abs().max() == 0.0  # (3 - 3) / std
     assert distance.mean().abs() < 1e-6 and abs(float(distance.std(unbiased=False)) - 1.0) < 1e-5
     assert torch.equal(policy.processor.targets(cols), torch.arange(4))
@@ -48,7 +49,9 @@ def test_bc_stats_and_inputs():
 
 def test_bc_rejects_out_of_range_classes_and_wrong_shapes():
     cols = decision_columns()
-    processor = make_policy("bc", default_config("bc"), compute_stats("bc", default_config("bc"), cols)).processor
+    processor = make_policy(
+        "bc", default_config("bc"), compute_stats("bc", default_config("bc"), cols)
+    ).processor
     with pytest.raises(ProcessorError, match=r"classes must be in \[0, 9\)"):
         processor.targets({**cols, ACTION: torch.tensor([[9]])})
     with pytest.raises(ProcessorError, match=r"expected per-sample shape \(2, 72\), got \(72,\)"):

@@ -6,13 +6,13 @@ import json
 import shutil
 
 import pytest
+from conftest import REPO_ROOT
+from data_factories import make_dataset
 
 from bcnav_pipeline.pipeline import Registry, StageInputError, run_stage
 from bcnav_pipeline.project import open_project
 from bcnav_pipeline.stages import finetune, pretrain
 from bcnav_pipeline.training import load_checkpoint
-from conftest import REPO_ROOT
-from data_factories import make_dataset
 
 TINY = [
     "suites={simple: {train_world: simple_train, test_world: simple_test}}",

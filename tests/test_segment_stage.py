@@ -11,7 +11,12 @@ import pytest
 
 from bcnav_pipeline.config import Params, SuiteParams
 from bcnav_pipeline.constants import (
-    ACTION, OBS_GOAL, OBS_LIDAR, OBS_SEMANTIC, OBS_STATE, WAYPOINT_CLASS,
+    ACTION,
+    OBS_GOAL,
+    OBS_LIDAR,
+    OBS_SEMANTIC,
+    OBS_STATE,
+    WAYPOINT_CLASS,
 )
 from bcnav_pipeline.data.episode import Episode, EpisodeMetadata
 from bcnav_pipeline.data.features import raw_features

@@ -43,7 +43,7 @@ def test_segment_ends_at_first_frame_reaching_the_displacement():
 def test_displacement_is_straight_line_not_path_length():
     # Drive a 1 m square loop: 4 m of path but never 2 m away from the start.
     xy = np.array([[0, 0], [1, 0], [1, 1], [0, 1], [0, 0]], dtype=float)
-    starts, ends, tail = cut_by_displacement(xy, 2.0)
+    starts, _, tail = cut_by_displacement(xy, 2.0)
     assert len(starts) == 0 and tail == 4
 
 

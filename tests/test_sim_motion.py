@@ -19,13 +19,26 @@ def _room():
         {"name": "n", "label": "wall", "center_xy_m": [10, 19.9], "size_xy_m": [20, 0.2]},
         {"name": "w", "label": "wall", "center_xy_m": [0.1, 10], "size_xy_m": [0.2, 20]},
         {"name": "e", "label": "wall", "center_xy_m": [19.9, 10], "size_xy_m": [0.2, 20]},
-        {"name": "crate", "label": "crate", "center_xy_m": [12, 12], "size_xy_m": [1.2, 1.2],
-         "yaw_rad": 0.5},
-        {"name": "lamp", "label": "lamp_post", "shape": "cylinder", "center_xy_m": [6, 14],
-         "radius_m": 0.15, "height_m": 4.0},
+        {"name": "crate", "label": "crate", "center_xy_m": [12, 12], "size_xy_m": [1.2, 1.2], "yaw_rad": 0.5},
+        {
+            "name": "lamp",
+            "label": "lamp_post",
+            "shape": "cylinder",
+            "center_xy_m": [6, 14],
+            "radius_m": 0.15,
+            "height_m": 4.0,
+        },
     ]
-    return World.model_validate({"name": "room", "size_xy_m": [20, 20], "obstacles": walls,
-                                 "target_labels": ["crate"], "tasks": {}, "spawn_regions": []})
+    return World.model_validate(
+        {
+            "name": "room",
+            "size_xy_m": [20, 20],
+            "obstacles": walls,
+            "target_labels": ["crate"],
+            "tasks": {},
+            "spawn_regions": [],
+        }
+    )
 
 
 def test_set_pose_and_pose():
@@ -111,9 +124,8 @@ def test_geometric_and_pybullet_collision_checks_agree():
 
 
 def test_unknown_collision_method():
-    with Simulation(_room(), SimParams()) as sim:
-        with pytest.raises(ValueError, match="geometric"):
-            sim.in_collision(method="exact")
+    with Simulation(_room(), SimParams()) as sim, pytest.raises(ValueError, match="geometric"):
+        sim.in_collision(method="exact")
 
 
 def test_context_manager_disconnects():

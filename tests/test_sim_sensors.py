@@ -11,9 +11,11 @@ from bcnav_pipeline.worlds import World
 
 
 def _world(obstacles, size=(40.0, 40.0), targets=("target",)):
-    extra = [] if any(o["label"] in targets for o in obstacles) else [
-        {"name": "far_target", "label": "target", "center_xy_m": [39.0, 39.0], "size_xy_m": [0.5, 0.5]}
-    ]
+    extra = (
+        []
+        if any(o["label"] in targets for o in obstacles)
+        else [{"name": "far_target", "label": "target", "center_xy_m": [39.0, 39.0], "size_xy_m": [0.5, 0.5]}]
+    )
     return World.model_validate(
         {
             "name": "t",
@@ -27,8 +29,14 @@ def _world(obstacles, size=(40.0, 40.0), targets=("target",)):
 
 
 def _box(name, label, x, y, sx=1.0, sy=1.0, yaw=0.0):
-    return {"name": name, "label": label, "center_xy_m": [x, y], "size_xy_m": [sx, sy],
-            "yaw_rad": yaw, "height_m": 1.5}
+    return {
+        "name": name,
+        "label": label,
+        "center_xy_m": [x, y],
+        "size_xy_m": [sx, sy],
+        "yaw_rad": yaw,
+        "height_m": 1.5,
+    }
 
 
 @pytest.fixture
@@ -152,3 +160,19 @@ def test_scan_in_a_builtin_world_sees_the_blue_box():
     # The blue box (y = 5.0) is 3.5 m ahead of the start (y = 1.5) and target-labelled.
     assert scan.lidar_m[0] == pytest.approx(3.5, abs=1e-2)
     assert scan.semantic[0] == 1.0
+
+
+def test_ray_layout_covers_every_segment_from_the_corner_cameras(params):
+    from bcnav_pipeline.sim.sensors import build_ray_layout, camera_positions_xy
+
+    layout = build_ray_layout(params.lidar, params.semantic, params.robot)
+    k = params.semantic.rays_per_segment
+    assert layout.num_beams == 72
+    counts = np.bincount(layout.semantic_segment, minlength=72)
+    # 120 deg cameras on the diagonals: segments within 15 deg of a side seam are seen twice.
+    assert counts.min() == k and counts.max() == 2 * k
+    assert set(counts[[0, 18, 36, 54]]) == {2 * k} and counts[9] == k
+    semantic_origins = layout.origins[layout.num_beams :, :2]
+    corners = {tuple(c) for c in camera_positions_xy(params.robot).round(6)}
+    assert {tuple(o) for o in semantic_origins.round(6)} == corners
+    np.testing.assert_allclose(layout.origins[:72, :2], 0.0)

@@ -54,9 +54,7 @@ def test_bc_learns_the_synthetic_rule(tmp_path):
 
 
 def test_log_has_one_row_per_epoch_with_loss_and_accuracy(decision_table, tmp_path):
-    train_method(
-        "bc", decision_table, LoopSettings(epochs=3), tmp_path, validation_fraction=0.34
-    )
+    train_method("bc", decision_table, LoopSettings(epochs=3), tmp_path, validation_fraction=0.34)
     with open(tmp_path / "log.csv") as handle:
         rows = list(csv.DictReader(handle))
     assert [int(r["epoch"]) for r in rows] == [1, 2, 3]
@@ -116,8 +114,8 @@ def test_stack_within_episodes_zero_initialises_each_episode():
 
 
 def test_bojarski_trains_on_stacks_of_consecutive_control_frames(control_table, tmp_path):
-    from bcnav_pipeline.training.runner import prepare_table
     from bcnav_pipeline.policies import default_config
+    from bcnav_pipeline.training.runner import prepare_table
 
     table = prepare_table("bojarski", default_config("bojarski"), control_table)
     lidar, stack = table.columns[OBS_LIDAR], table.columns[OBS_LIDAR_STACK]
@@ -131,3 +129,28 @@ def test_empty_data_is_a_clear_error():
 
     with pytest.raises(TrainingDataError, match="no frames"):
         table_from_frames([])
+
+
+def test_lean_adam_step_matches_torch_adam():
+    from bcnav_pipeline.training.loop import FusedAdamStep
+
+    torch.manual_seed(0)
+    a = torch.nn.Linear(5, 3)
+    b = torch.nn.Linear(5, 3)
+    b.load_state_dict(a.state_dict())
+    opt_a = torch.optim.Adam(a.parameters(), lr=1e-2, fused=True)
+    opt_b = torch.optim.Adam(b.parameters(), lr=1e-2, fused=True)
+    lean = FusedAdamStep(opt_b)
+    assert lean.lean
+    for _ in range(3):
+        x = torch.randn(4, 5)
+        opt_a.zero_grad()
+        a(x).square().sum().backward()
+        opt_a.step()
+        lean.zero_grad()
+        b(x).square().sum().backward()
+        lean.step()
+    assert all(torch.equal(p, q) for p, q in zip(a.parameters(), b.parameters()))
+    sa, sb = opt_a.state_dict()["state"], opt_b.state_dict()["state"]
+    assert all(torch.equal(sa[k]["exp_avg_sq"], sb[k]["exp_avg_sq"]) for k in sa)
+    assert float(sb[0]["step"]) == 3.0

@@ -9,9 +9,7 @@ from bcnav_pipeline.worlds.loader import BUILTIN_DIR
 GOOD = {
     "size_xy_m": [5.0, 5.0],
     "target_labels": ["blue_box"],
-    "obstacles": [
-        {"name": "box", "label": "blue_box", "center_xy_m": [2.5, 2.5], "size_xy_m": [1.0, 1.0]}
-    ],
+    "obstacles": [{"name": "box", "label": "blue_box", "center_xy_m": [2.5, 2.5], "size_xy_m": [1.0, 1.0]}],
     "tasks": {"eval_1": {"kind": "eval", "start_xy_m": [1.0, 1.0], "goal_xy_m": [4.0, 4.0]}},
     "spawn_regions": [{"min_xy_m": [0.5, 0.5], "max_xy_m": [1.5, 1.5]}],
 }

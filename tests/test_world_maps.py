@@ -41,8 +41,9 @@ def test_render_on_a_given_axes_and_plain_list_of_paths():
 
     fig = Figure()
     ax = fig.add_subplot()
-    out = render_world_map(load_world("urban_test"), ax=ax, trajectories=[np.zeros((3, 3))],
-                           legend=False, title="x")
+    out = render_world_map(
+        load_world("urban_test"), ax=ax, trajectories=[np.zeros((3, 3))], legend=False, title="x"
+    )
     assert out is fig and ax.get_title() == "x" and ax.get_legend() is None
 
 
@@ -74,19 +75,24 @@ def test_cli_world_show_unknown_world_exits_2(tmp_path):
     assert "unknown world 'atlantis'" in result.output
 
 
+@pytest.mark.slow
 def test_cli_world_show_with_dataset(tmp_path):
     from data_factories import make_dataset
 
-    root = make_dataset(tmp_path / "ds", kind="raw", num_episodes=3, num_frames=5,
-                        sources=("planner", "scripted"))
+    root = make_dataset(
+        tmp_path / "ds", kind="raw", num_episodes=3, num_frames=5, sources=("planner", "scripted")
+    )
     out = tmp_path / "with_ds.png"
-    result = runner.invoke(app, ["world", "show", "simple_train", "--out", str(out),
-                                 "--dataset", str(root), "--dpi", "50"])
+    result = runner.invoke(
+        app, ["world", "show", "simple_train", "--out", str(out), "--dataset", str(root), "--dpi", "50"]
+    )
     assert result.exit_code == 0, result.output
     assert "(3 trajectories)" in result.output and out.is_file()
-    other = runner.invoke(app, ["world", "show", "urban_train", "--out", str(out),
-                                "--dataset", str(root), "--dpi", "50"])
+    other = runner.invoke(
+        app, ["world", "show", "urban_train", "--out", str(out), "--dataset", str(root), "--dpi", "50"]
+    )
     assert other.exit_code == 0 and "no episodes in world urban_train" in other.output
-    missing = runner.invoke(app, ["world", "show", "simple_train", "--dataset",
-                                  str(tmp_path / "nope"), "--out", str(out)])
+    missing = runner.invoke(
+        app, ["world", "show", "simple_train", "--dataset", str(tmp_path / "nope"), "--out", str(out)]
+    )
     assert missing.exit_code == 2 and "no such dataset" in missing.output

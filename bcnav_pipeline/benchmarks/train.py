@@ -140,7 +140,7 @@ def bench_phases(params: Params, suites: int, sizes: dict[str, int], workers: in
                 started = time.perf_counter()
                 times: dict[str, float] = {}
 
-                def done(job: TrainJob, summary: dict) -> None:
+                def done(job: TrainJob, summary: dict, times=times, started=started) -> None:
                     times[f"{job.suite}/{job.method}"] = time.perf_counter() - started
 
                 _run_in_memory(jobs, workers, done, tables)
@@ -152,22 +152,8 @@ def bench_phases(params: Params, suites: int, sizes: dict[str, int], workers: in
 
 
 def _run_in_memory(jobs, workers, done, tables) -> None:
-    """Like ``run_jobs`` but with the tables passed to the workers (no dataset files here)."""
-    import concurrent.futures as futures
-    import multiprocessing
-
-    from bcnav_pipeline.training.jobs import run_job
-
-    if workers <= 1:
-        for job in jobs:
-            done(job, run_job(job, tables[Path(job.data_root)]))
-        return
-    order = sorted(jobs, key=lambda j: get_method(j.method).data_rate != "control")
-    context = multiprocessing.get_context("spawn")
-    with futures.ProcessPoolExecutor(max_workers=workers, mp_context=context) as pool:
-        pending = {pool.submit(run_job, job, tables[Path(job.data_root)]): job for job in order}
-        for finished in futures.as_completed(pending):
-            done(pending[finished], finished.result())
+    """``run_jobs`` with the synthetic tables handed to the workers (no dataset files here)."""
+    run_jobs(jobs, workers=workers, on_done=done, tables=tables)
 
 
 def main(argv: list[str] | None = None) -> None:

@@ -34,8 +34,13 @@ SUBCOMMANDS = {
 
 for _name, _help in SUBCOMMANDS.items():
     _module = f"bcnav_pipeline.cli.{_name}"
-    if importlib.util.find_spec(_module) is not None:
-        app.add_typer(importlib.import_module(_module).app, name=_name, help=_help)
+    if importlib.util.find_spec(_module) is None:
+        continue
+    _loaded = importlib.import_module(_module)
+    if hasattr(_loaded, "app"):
+        app.add_typer(_loaded.app, name=_name, help=_help)
+    else:  # a single command that passes unknown options through (bench)
+        app.command(_name, help=_help, context_settings=_loaded.CONTEXT_SETTINGS)(getattr(_loaded, _name))
 
 
 @app.callback()

@@ -9,7 +9,6 @@ import typer
 
 from bcnav_pipeline.cli._common import fail
 
-app = typer.Typer(help="Benchmarks: print measured figures, assert nothing.")
 
 
 def _available() -> list[str]:
@@ -18,14 +17,19 @@ def _available() -> list[str]:
     return sorted(m.name for m in pkgutil.iter_modules(benchmarks.__path__) if not m.name.startswith("_"))
 
 
-@app.callback(invoke_without_command=True, context_settings={"allow_extra_args": True, "ignore_unknown_options": True})
+CONTEXT_SETTINGS = {"allow_extra_args": True, "ignore_unknown_options": True, "help_option_names": []}
+
+
 def bench(
     ctx: typer.Context,
     name: str = typer.Argument(None, help="Benchmark to run; omit to list them."),
 ) -> None:
-    """Run benchmark NAME; extra arguments go to the benchmark (try NAME --help)."""
+    """Run benchmark NAME (prints figures, asserts nothing); extra arguments go to it, e.g.
+    `bcnav bench sim --help`."""
     available = _available()
-    if name is None:
+    if name in (None, "--help", "-h"):
+        if name:
+            typer.echo(ctx.get_help())
         typer.echo("benchmarks: " + ", ".join(available))
         return
     if name not in available:

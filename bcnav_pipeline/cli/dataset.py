@@ -90,15 +90,30 @@ def list_command(root: Path | None = RootOption, as_json: bool = JsonOption) -> 
     if not rows:
         typer.echo(f"no datasets under {project_root / DATASETS_DIR}")
         return
-    header = ("dataset", "episodes", "frames", "fps", "sources", "size")
+    header = ("dataset", "episodes", "frames", "fps", "sources", "size", "path")
     table = [header] + [
-        (r.name, str(r.episodes), str(r.frames), str(r.fps), _counts(r.sources), _size(r.size_bytes))
+        (
+            r.name,
+            str(r.episodes),
+            str(r.frames),
+            str(r.fps),
+            _counts(r.sources),
+            _size(r.size_bytes),
+            _relative(r.path, project_root),
+        )
         for r in rows
     ]
     widths = [max(len(row[i]) for row in table) for i in range(len(header))]
     for row in table:
         typer.echo("  ".join(cell.ljust(w) for cell, w in zip(row, widths, strict=True)).rstrip())
-    typer.echo(f"{len(rows)} datasets under {project_root / DATASETS_DIR}")
+    typer.echo(f"{len(rows)} dataset{'s' if len(rows) != 1 else ''} under {project_root / DATASETS_DIR}")
+
+
+def _relative(path: Path, base: Path) -> str:
+    try:
+        return str(Path(path).resolve().relative_to(Path(base).resolve()))
+    except ValueError:
+        return str(path)
 
 
 @app.command("info")
@@ -117,7 +132,8 @@ def info_command(
     echo = typer.echo
     echo(f"dataset   {summary['name']}  ({summary['path']})")
     echo(
-        f"format    LeRobot {summary['codebase_version']}, {summary['fps']} Hz, {summary['episodes']} episodes, "
+        f"format    LeRobot {summary['codebase_version']}, {summary['fps']} Hz, "
+        f"{summary['episodes']} episodes, "
         f"{summary['frames']} frames, {_size(summary['size_bytes'])}"
     )
     echo(f"sources   {_counts(summary['sources'])}")
@@ -141,7 +157,8 @@ def info_command(
     echo(f"  git sha     {made_by.get('git_sha') or run.get('git_sha') or 'unknown'}")
     echo(f"  created     {provenance.get('created_at_utc', 'unknown')}")
     echo(
-        f"  versions    bcnav {provenance.get('bcnav_version', '?')}, lerobot {provenance.get('lerobot_version', '?')}"
+        f"  versions    bcnav {provenance.get('bcnav_version', '?')}, "
+        f"lerobot {provenance.get('lerobot_version', '?')}"
     )
     other = {k: v for k, v in made_by.items() if k not in ("stage", "git_sha")}
     if other:

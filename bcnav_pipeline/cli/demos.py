@@ -25,6 +25,17 @@ app = typer.Typer(help="Record, script and check human demonstrations.", no_args
 
 WorldOption = typer.Option(..., "--world", help="World name (bcnav world list).")
 TaskOption = typer.Option(..., "--task", help="Task id of that world.")
+OutOption = typer.Option(..., "--out", help="Folder of the raw layout to write into.")
+KeysOption = typer.Option(
+    None, "--keys", help="Headless: a JSON key script [[frames, \"keys\"], ...] instead of the "
+    "keyboard (keys: w a s d + - q, ^ v < > arrows, space)."
+)
+DatasetOption = typer.Option(
+    None, "--dataset", help="Also write the drive as a one-episode LeRobot raw dataset here."
+)
+RecordingArgument = typer.Argument(
+    ..., help="A recording: .csv, .parquet, .bag or a ROS 2 bag folder."
+)
 
 
 def _params(root: Path | None, params: list[Path] | None, sets: list[str] | None):
@@ -60,12 +71,11 @@ def _read_key_script(path: Path) -> list[tuple[int, str]]:
 def teleop(
     world: str = WorldOption,
     task: str = TaskOption,
-    out: Path = typer.Option(..., "--out", help="Folder of the raw layout to record into."),
-    keys: Path | None = typer.Option(
-        None, "--keys", help="Headless: a JSON key script [[frames, \"keys\"], ...] instead of "
-        "the keyboard (keys: w a s d + - q, ^ v < > arrows, space)."),
+    out: Path = OutOption,
+    keys: Path | None = KeysOption,
     name: str | None = typer.Option(None, "--name", help="File name stem (default: UTC time)."),
     max_duration_s: float = typer.Option(600.0, "--max-duration", help="Stop after [s]."),
+    dataset: Path | None = DatasetOption,
     root: Path | None = RootOption,
     params: list[Path] | None = ParamsOption,
     sets: list[str] | None = SetOption,
@@ -82,11 +92,11 @@ def teleop(
     if keys is not None:
         source = ScriptedKeys(_read_key_script(keys))
     else:
-        from bcnav_pipeline.demos.teleop_gui import PybulletViewer
+        from bcnav_pipeline.sim.teleop_gui import PybulletViewer
 
         viewer = PybulletViewer(world_model, p.sim.robot)
         source = viewer
-    stem = name or dt.datetime.now(dt.timezone.utc).strftime("teleop_%Y%m%dT%H%M%SZ")
+    stem = name or dt.datetime.now(dt.UTC).strftime("teleop_%Y%m%dT%H%M%SZ")
     path = Path(out) / world / task / f"{stem}{TELEOP_SUFFIX}"
     try:
         with Simulation(world_model, p.sim, 0) as sim:
@@ -105,6 +115,23 @@ def teleop(
     typer.echo(f"recorded {len(rec)} samples ({rec.duration_s:.1f} s, ended by "
                f"{rec.extra['ended_by']}) to {path}")
     _report_check(rec, p)
+    if dataset is not None:
+        _write_raw_episode(rec, world_model, p, dataset)
+
+
+def _write_raw_episode(rec, world_model, p, dataset: Path) -> None:
+    """The recording as a one-episode raw LeRobot dataset (as ingestion would make it)."""
+    from bcnav_pipeline.data.features import raw_features
+    from bcnav_pipeline.data.writer import write_dataset
+    from bcnav_pipeline.demos.ingest import recording_to_episode
+    from bcnav_pipeline.sim import Simulation
+
+    with Simulation(world_model, p.sim, 0) as sim:
+        episode = recording_to_episode(rec, world_model, sim, p.sim.control_rate_hz)
+    summary = write_dataset(Path(dataset), f"local/{Path(dataset).name}",
+                            round(p.sim.control_rate_hz), raw_features(p.sim.lidar.num_beams),
+                            [episode], provenance={"command": "bcnav demos teleop"})
+    typer.echo(f"wrote {summary.num_frames} frames to {dataset}")
 
 
 @app.command("script")
@@ -112,7 +139,7 @@ def teleop(
 def script(
     world: str = WorldOption,
     task: str = TaskOption,
-    out: Path = typer.Option(..., "--out", help="Folder of the raw layout to write into."),
+    out: Path = OutOption,
     count: int = typer.Option(4, "--count", min=1, help="Demonstrations to script."),
     seed: int = typer.Option(0, "--seed", help="Base seed (demo k uses the stage's rule)."),
     root: Path | None = RootOption,
@@ -139,7 +166,7 @@ def script(
 @app.command("check")
 @handle_errors
 def check(
-    path: Path = typer.Argument(..., help="A recording: .csv, .parquet, .bag or ROS 2 bag folder."),
+    path: Path = RecordingArgument,
     world: str = WorldOption,
     task: str = TaskOption,
     root: Path | None = RootOption,
@@ -147,7 +174,7 @@ def check(
     sets: list[str] | None = SetOption,
 ) -> None:
     """Validate one recording as the ingest stage would; exit 2 naming the problem."""
-    from bcnav_pipeline.demos.layout import RecordingFile, recording_format, read_recording
+    from bcnav_pipeline.demos.layout import RecordingFile, read_recording, recording_format
 
     p = _params(root, params, sets)
     _task(world, task)

@@ -15,6 +15,16 @@ from bcnav_pipeline.cli._common import EXIT_BAD_INPUT, fail, handle_errors
 
 app = typer.Typer(no_args_is_help=True, add_completion=False, pretty_exceptions_enable=False)
 
+WorldArgument = typer.Argument(..., help="World name (see `bcnav world list`).")
+OutOption = typer.Option(None, "--out", "-o", help="PNG to write (default: <world>.png).")
+DatasetOption = typer.Option(
+    None, "--dataset", "-d", help="Dataset folder whose trajectories to draw (repeatable)."
+)
+MaxTrajectoriesOption = typer.Option(
+    50, "--max-trajectories", min=1, help="At most this many paths per method/source."
+)
+DpiOption = typer.Option(150, "--dpi", min=30, help="Resolution of the PNG.")
+
 
 @app.command("list")
 @handle_errors
@@ -54,15 +64,11 @@ def dataset_trajectories(dataset: Path, world_name: str, limit: int) -> dict[str
 @app.command("show")
 @handle_errors
 def show_cmd(
-    world: str = typer.Argument(..., help="World name (see `bcnav world list`)."),
-    out: Path = typer.Option(None, "--out", "-o", help="PNG to write (default: <world>.png)."),
-    dataset: list[Path] = typer.Option(
-        None, "--dataset", "-d", help="Dataset folder whose trajectories to draw (repeatable)."
-    ),
-    max_trajectories: int = typer.Option(
-        50, "--max-trajectories", min=1, help="At most this many paths per method/source."
-    ),
-    dpi: int = typer.Option(150, "--dpi", min=30, help="Resolution of the PNG."),
+    world: str = WorldArgument,
+    out: Path = OutOption,
+    dataset: list[Path] = DatasetOption,
+    max_trajectories: int = MaxTrajectoriesOption,
+    dpi: int = DpiOption,
 ) -> None:
     """Draw WORLD top-down: obstacles by label, tasks as start -> goal arrows, spawn regions,
     and the trajectories of --dataset episodes recorded in WORLD."""

@@ -110,4 +110,4 @@ def card_arguments(summary: dict[str, Any], repo_id: str, license: str = "apache
 def _counts(counts: dict[str, int] | None) -> str:
     if not counts:
         return "none recorded"
-    return ", ".join(f"{name} ({n} episodes)" for name, n in counts.items())
+    return ", ".join(f"{name} ({n} episode{'s' if n != 1 else ''})" for name, n in counts.items())

@@ -14,6 +14,8 @@ from typing import Any
 
 import numpy as np
 
+from bcnav_pipeline.constants import ACTION, NUM_WAYPOINTS
+
 from .features import FEATURE_UNITS
 from .layout import is_dataset_dir
 from .reader import read_episode_records, read_features, read_info, read_provenance
@@ -152,7 +154,7 @@ def describe(path: Path, project_root: Path | None = None) -> dict[str, Any]:
             key: {
                 "dtype": ft["dtype"],
                 "shape": list(ft["shape"]),
-                "unit": FEATURE_UNITS.get(key, ""),
+                "unit": feature_unit(key, ft),
                 "names": ft.get("names"),
             }
             for key, ft in features.items()
@@ -169,6 +171,15 @@ def describe(path: Path, project_root: Path | None = None) -> dict[str, Any]:
             if k in run
         },
     }
+
+
+def feature_unit(key: str, ft: dict[str, Any]) -> str:
+    """The unit text of ``key``; ``action`` depends on the dataset kind (float v/omega or class)."""
+    if key == ACTION:
+        if ft["dtype"].startswith("float"):
+            return "commanded v [m/s], omega [rad/s]"
+        return f"waypoint class index 0..{NUM_WAYPOINTS - 1} (2 m arc, -90..+90 deg)"
+    return FEATURE_UNITS.get(key, "")
 
 
 def _summarise(fields: dict[str, np.ndarray]) -> dict[str, float]:

@@ -19,6 +19,12 @@ logger = logging.getLogger(__name__)
 
 Stats = dict[str, dict[str, np.ndarray]]
 
+QUANTILE_BINS = 5000  # lerobot.datasets.compute_stats.RunningQuantileStats default
+
+
+def _is_quantile(name: str) -> bool:
+    return name.startswith("q") and name[1:].isdigit()
+
 
 def recompute_stats(root: Path, write: bool = False) -> Stats:
     """Per-feature statistics of every frame column of the dataset at ``root``.
@@ -85,6 +91,10 @@ def check_stats(root: Path, rtol: float = 1e-4, atol: float = 1e-5) -> list[str]
         problems.append(f"stats[{key!r}]: in {STATS_FILE} but not a numeric column of the data")
     for key in sorted(set(fresh) & set(stored)):
         differing, worst = [], 0.0
+        # Quantiles come from 5000-bin histograms: a value hopping a bin edge moves them by a bin.
+        value_range = np.asarray(fresh[key].get("max", 0.0), dtype=np.float64) - np.asarray(
+            fresh[key].get("min", 0.0), dtype=np.float64
+        )
         for name in sorted(fresh[key]):
             expected = np.asarray(fresh[key][name], dtype=np.float64)
             if name not in stored[key]:
@@ -97,12 +107,14 @@ def check_stats(root: Path, rtol: float = 1e-4, atol: float = 1e-5) -> list[str]
                 )
                 continue
             got = got.reshape(expected.shape)
-            if not np.allclose(got, expected, rtol=rtol, atol=atol, equal_nan=False):
+            tolerance = atol + (2.0 * value_range / QUANTILE_BINS if _is_quantile(name) else 0.0)
+            if not np.all(np.abs(got - expected) <= tolerance + rtol * np.abs(expected)):
                 differing.append(name)
                 diff = np.abs(got - expected)
                 worst = max(worst, float(np.nanmax(diff)) if np.isfinite(diff).any() else float("inf"))
         if differing:
             problems.append(
-                f"stats[{key!r}]: stored {', '.join(differing)} differ from recomputed (max |diff| {worst:.3g})"
+                f"stats[{key!r}]: stored {', '.join(differing)} differ from recomputed "
+                f"(max |diff| {worst:.3g})"
             )
     return problems

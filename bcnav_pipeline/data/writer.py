@@ -91,7 +91,7 @@ def write_dataset(
         provenance: JSON-able facts about how the data was made (stage, params, git SHA),
             stored in ``meta/bcnav.json`` and shown on the dataset card.
         robot_type: LeRobot ``robot_type`` of ``info.json``.
-        fast_path: skip LeRobot's no-op image embedding on numeric-only data (same bytes).
+        fast_path: skip two LeRobot steps that are no-ops on numeric-only data (same files).
     """
     root = Path(root)
     fps = _check_fps(fps)
@@ -100,6 +100,8 @@ def write_dataset(
         if key in LEROBOT_DEFAULT_KEYS:
             raise ValueError(f"feature {key!r} is added by LeRobot itself; remove it from the spec")
     episode_list = list(episodes)
+    if not episode_list:
+        raise ValueError(f"{root}: no episodes to write (LeRobot cannot load an empty dataset)")
     prepared = [(check_episode(ep, spec, f"episode {i}"), ep) for i, ep in enumerate(episode_list)]
     provenance = dict(provenance or {})
     try:
@@ -173,7 +175,8 @@ def _save_all(dataset: Any, fps: int, prepared: list[tuple[dict[str, np.ndarray]
                 "task": [episode.task or task_string(episode.metadata)] * num_frames,
                 "episode_index": index,
                 "frame_index": frame_index,
-                "timestamp": frame_index / fps,
+                # float32 like the stored column, so stats.json matches a recomputation exactly
+                "timestamp": (frame_index / fps).astype(np.float32),
                 "index": frame_index,  # replaced by LeRobot with the global index
                 "task_index": frame_index,  # replaced by LeRobot from the task strings
                 **frames,
@@ -185,19 +188,31 @@ def _save_all(dataset: Any, fps: int, prepared: list[tuple[dict[str, np.ndarray]
 
 @contextlib.contextmanager
 def _skip_image_embedding(spec: FeatureSpec) -> Iterator[None]:
-    """Skip LeRobot's per-row ``embed_images`` pass when the spec has no image or video keys.
+    """Skip two per-episode costs of LeRobot's writer that do nothing for numeric-only data.
 
-    ``DatasetWriter._save_episode_data`` runs ``datasets.Dataset.map(embed_table_storage)``
-    one row at a time on every episode; on numeric-only data it changes nothing but costs
-    ~2 ms per frame (85 % of the write time). The written bytes are identical either way
-    (``tests/test_data_writer.py`` checks the content hash).
+    * ``embed_images``: ``DatasetWriter._save_episode_data`` runs
+      ``datasets.Dataset.map(embed_table_storage)`` one row at a time on every episode; without
+      image or video keys it changes nothing but costs ~2 ms per frame (85 % of the write time).
+    * ``generate_fingerprint``: ``datasets.Dataset.from_dict`` pickles the whole episode to
+      fingerprint a temporary table that is never cached or transformed; a random fingerprint
+      (``datasets``' own fallback) replaces it.
+
+    The written files are the same either way (``tests/test_data_writer.py`` compares the
+    content hash and ``stats.json`` with ``fast_path=False``).
     """
     if any(ft["dtype"] in ("image", "video") for ft in spec.values()):
         yield
         return
     from lerobot.datasets import dataset_writer
 
-    with mock.patch.object(dataset_writer, "embed_images", lambda dataset: dataset):
+    from datasets import arrow_dataset, fingerprint
+
+    with (
+        mock.patch.object(dataset_writer, "embed_images", lambda dataset: dataset),
+        mock.patch.object(
+            arrow_dataset, "generate_fingerprint", lambda dataset: fingerprint.generate_random_fingerprint()
+        ),
+    ):
         yield
 
 

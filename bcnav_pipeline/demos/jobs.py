@@ -10,6 +10,7 @@ a demo leaves the others unchanged.
 
 from __future__ import annotations
 
+import atexit
 import json
 import logging
 import multiprocessing
@@ -17,7 +18,7 @@ import zlib
 from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
-from typing import Any, TypeVar
+from typing import Any
 
 from bcnav_pipeline.config import Params, SuiteParams
 from bcnav_pipeline.data.episode import Episode
@@ -27,9 +28,6 @@ from bcnav_pipeline.demos.scripted import scripted_demo
 from bcnav_pipeline.worlds.loader import load_world
 
 logger = logging.getLogger(__name__)
-
-T = TypeVar("T")
-R = TypeVar("R")
 
 _CACHE: dict[tuple[str, str, str], Any] = {}
 
@@ -64,6 +62,18 @@ def script_jobs(suite: SuiteParams, params: Params) -> list[ScriptJob]:
                 jobs.append(ScriptJob(world_name, task_id, k,
                                       demo_seed(ingest.seed, world_name, task_id, k)))
     return jobs
+
+
+def release_cached() -> None:
+    """Close and forget this process's simulators and planners (also run at exit)."""
+    for value in _CACHE.values():
+        close = getattr(value, "close", None)
+        if close is not None:
+            close()
+    _CACHE.clear()
+
+
+atexit.register(release_cached)
 
 
 def _cached(kind: str, world_name: str, params: Params, build: Callable[[], Any]) -> Any:
@@ -108,12 +118,12 @@ def run_episode_job(rec: Recording, params: Params) -> Episode:
                                 params.sim.control_rate_hz)
 
 
-def _call(args: tuple[Callable[[T, Params], R], T, Params]) -> R:
+def _call[T, R](args: tuple[Callable[[T, Params], R], T, Params]) -> R:
     fn, item, params = args
     return fn(item, params)
 
 
-def map_jobs(
+def map_jobs[T, R](
     fn: Callable[[T, Params], R], items: Sequence[T], params: Params, workers: int
 ) -> Iterator[R]:
     """``fn(item, params)`` for every item, in order; a spawn process pool when workers > 1."""

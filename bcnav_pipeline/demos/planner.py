@@ -13,8 +13,9 @@ At each *decision* the demonstrator
 4. lets the DWA local planner drive to that waypoint at the control rate, recording every
    control frame (state, commanded ``(v, omega)``, active class),
 
-until the goal is within ``nav.goal_tolerance_m`` (success), a collision, or
-``nav.max_decisions`` decisions (failure). The simulator is anything with the
+until the goal is within ``nav.goal_tolerance_m`` (success), a collision,
+``nav.max_decisions`` decisions, or :data:`MAX_BLOCKED_IN_PLACE` blocked decisions in a row
+without moving (failures). The simulator is anything with the
 :class:`SimLike` methods; this module does not import pybullet.
 """
 
@@ -32,7 +33,7 @@ from bcnav_pipeline.actions import (
     nearest_class_world,
     waypoint_angles_rad,
 )
-from bcnav_pipeline.config import ActionParams, NavParams
+from bcnav_pipeline.config import ActionParams, NavParams, Params
 from bcnav_pipeline.constants import (
     ACTION,
     OBS_GOAL,
@@ -51,7 +52,10 @@ if TYPE_CHECKING:
 
 logger = logging.getLogger(__name__)
 
-Outcome = Literal["success", "collision", "decision_budget", "no_path"]
+Outcome = Literal["success", "collision", "decision_budget", "no_path", "stuck"]
+
+#: Consecutive blocked decisions without moving (> 0.1 m) after which an episode gives up.
+MAX_BLOCKED_IN_PLACE = 12
 
 
 class SimLike(Protocol):
@@ -59,9 +63,9 @@ class SimLike(Protocol):
 
     def set_pose(self, x_m: float, y_m: float, yaw_rad: float) -> Any: ...
     @property
-    def pose(self) -> Any: ...
-    def step(self, v_mps: float, omega_radps: float) -> Any: ...
-    def scan(self) -> Any: ...
+    def pose(self) -> np.ndarray: ...  # (3,) x, y, yaw
+    def step(self, v_mps: float, omega_radps: float) -> Any: ...  # .pose, .collided
+    def scan(self, rng: np.random.Generator | None = None) -> Any: ...  # .lidar_m, .semantic
 
 
 @dataclass
@@ -89,17 +93,7 @@ class DemoResult:
 
 
 def _pose_array(pose: Any) -> np.ndarray:
-    return np.asarray(
-        [pose.x_m, pose.y_m, pose.yaw_rad] if hasattr(pose, "yaw_rad") else pose,
-        dtype=np.float64,
-    ).reshape(3)
-
-
-def _step_parts(result: Any) -> tuple[np.ndarray, bool]:
-    if hasattr(result, "collided"):
-        return _pose_array(result.pose), bool(result.collided)
-    pose, collided = result
-    return _pose_array(pose), bool(collided)
+    return np.asarray(pose, dtype=np.float64).reshape(3)
 
 
 def choose_class(
@@ -184,6 +178,7 @@ def run_planner_demo(
     waypoint_outcomes: dict[str, int] = {}
     skip: frozenset[int] = frozenset()
     last_blocked_pose: np.ndarray | None = None
+    blocked_in_place = 0
 
     def at_goal(p: np.ndarray) -> bool:
         return math.hypot(goal[0] - p[0], goal[1] - p[1]) <= nav.goal_tolerance_m
@@ -212,7 +207,8 @@ def run_planner_demo(
         def step(v: float, w: float, _cls: int = cls) -> tuple[np.ndarray, bool]:
             scan = sim.scan() if rng is None else sim.scan(rng=rng)
             rec.add(_pose_array(sim.pose), scan, goal, v, w, _cls)
-            return _step_parts(sim.step(v, w))
+            stepped = sim.step(v, w)
+            return _pose_array(stepped.pose), bool(stepped.collided)
 
         result = drive_to_waypoint(
             stack.local_planner, waypoint, pose, velocity, step, stop=at_goal
@@ -226,7 +222,15 @@ def run_planner_demo(
             outcome = "collision"
             break
         if result.outcome == "blocked":
-            last_blocked_pose = pose.copy()
+            moved_m = (math.inf if last_blocked_pose is None
+                       else float(np.hypot(*(pose[:2] - last_blocked_pose[:2]))))
+            if moved_m <= 0.1:
+                blocked_in_place += 1
+            else:
+                blocked_in_place, last_blocked_pose = 1, pose.copy()
+            if blocked_in_place >= MAX_BLOCKED_IN_PLACE:
+                outcome = "stuck"
+                break
             skip = skip | {cls}
     else:
         if at_goal(pose):
@@ -253,7 +257,7 @@ class DemoJob:
     world: str
     episode_index: int
     seed: int
-    params: Any  # bcnav_pipeline.config.Params (Any: keeps this module's import light)
+    params: Params
 
 
 @dataclass
@@ -274,12 +278,13 @@ class DemoOutcome:
         return self.failure is None
 
 
-_WORKER_CACHE: dict[str, tuple[Any, NavStack]] = {}
+_WORKER_CACHE: dict[tuple[str, str, str], tuple[Any, NavStack]] = {}
 
 
-def _world_context(world_name: str, params: Any) -> tuple[Any, NavStack]:
-    """The process's simulator and nav stack for a world (built once per process)."""
-    key = world_name
+def _world_context(world_name: str, params: Params) -> tuple[Any, NavStack]:
+    """The process's simulator and nav stack for a world and the sim/nav params (built once
+    per process; a different world or params replaces them)."""
+    key = (world_name, params.sim.model_dump_json(), params.nav.model_dump_json())
     if key not in _WORKER_CACHE:
         from bcnav_pipeline.sim import Simulation  # pybullet only in the worker's path
         from bcnav_pipeline.worlds.loader import load_world
@@ -347,7 +352,7 @@ def run_demo_jobs(
     return sorted(outcomes, key=lambda o: o.job_index)
 
 
-def outcome_to_episode(outcome: DemoOutcome) -> "Episode":
+def outcome_to_episode(outcome: DemoOutcome) -> Episode:
     """A successful outcome as a raw :class:`~bcnav_pipeline.data.episode.Episode` with the
     metadata every stage keeps (source ``planner``) and, in ``extra``, the decision frames
     (``decision_frames``, read by the segment stage), the generation index and a few facts."""

@@ -61,7 +61,7 @@ class Recording:
     def duration_s(self) -> float:
         return float(self.t_s[-1] - self.t_s[0]) if len(self.t_s) else 0.0
 
-    def with_(self, **changes: Any) -> "Recording":
+    def with_(self, **changes: Any) -> Recording:
         """A copy with some fields replaced."""
         return replace(self, **changes)
 
@@ -82,7 +82,7 @@ def recording_from_arrays(
 ) -> Recording:
     """A :class:`Recording` from a time vector and an (N, 3) pose array (float64 copies)."""
     poses = np.asarray(poses_xyyaw, dtype=np.float64).reshape(-1, 3)
-    as_opt = lambda a: None if a is None else np.asarray(a, dtype=np.float64).copy()  # noqa: E731
+    as_opt = lambda a: None if a is None else np.asarray(a, dtype=np.float64).copy()
     return Recording(
         t_s=np.asarray(t_s, dtype=np.float64).copy(),
         x_m=poses[:, 0].copy(),

@@ -136,14 +136,14 @@ def drive_route(
     cruise = float(np.clip(params.speed_mps, 0.05, robot.max_speed_mps))
     speed_noise = _Ar1(rng, params.speed_jitter_mps, dt, _NOISE_CORRELATION_S)
     heading_noise = _Ar1(rng, params.heading_jitter_rad, dt, _NOISE_CORRELATION_S)
-    lag_steps = int(round(params.reaction_lag_s * control_rate_hz))
+    lag_steps = round(params.reaction_lag_s * control_rate_hz)
     pending: collections.deque[tuple[float, float]] = collections.deque(
         [(0.0, 0.0)] * lag_steps
     )
     v_now = omega_now = 0.0
     progress = 0
     ts, poses, vs, omegas = [], [], [], []
-    max_steps = int(math.ceil(params.max_duration_s * control_rate_hz))
+    max_steps = math.ceil(params.max_duration_s * control_rate_hz)
     outcome = "timeout"
     for k in range(max_steps):
         goal_dist = math.hypot(goal[0] - pose[0], goal[1] - pose[1])

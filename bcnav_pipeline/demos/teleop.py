@@ -11,7 +11,7 @@ Keys (pybullet key codes; held keys act every control period)::
 sequence (:class:`ScriptedKeys`) exercises exactly the code a person at the keyboard does.
 :func:`teleop_session` runs the loop at the control rate and returns a :class:`Recording`
 (source ``teleop``); the pybullet GUI that shows the world and reads the keyboard is in
-:mod:`bcnav_pipeline.demos.teleop_gui`.
+:mod:`bcnav_pipeline.sim.teleop_gui`.
 """
 
 from __future__ import annotations
@@ -164,7 +164,7 @@ def teleop_session(
     collisions = 0
     next_tick = time.monotonic()
     ended = "time"
-    for k in range(int(math.ceil(max_duration_s * control_rate_hz))):
+    for k in range(math.ceil(max_duration_s * control_rate_hz)):
         if math.dist(pose[:2], goal_xy_m) <= goal_tolerance_m:
             ended = "goal"
             break

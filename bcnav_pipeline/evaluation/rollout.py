@@ -47,7 +47,7 @@ class RolloutSettings:
     features: FeatureParams
 
     @classmethod
-    def from_params(cls, params: Any) -> "RolloutSettings":
+    def from_params(cls, params: Any) -> RolloutSettings:
         ev: EvaluateParams = params.evaluate
         return cls(
             success_radius_m=ev.success_radius_m,
@@ -173,7 +173,7 @@ def run_waypoint_trial(
     success = not collided and at_goal(pose)
     return TrialOutcome(
         success=success, collided=collided, timed_out=not success and not collided,
-        decision_steps=decisions, time_s=len(commands) * settings.control_dt_s,
+        decision_steps=decisions, time_s=round(len(commands) * settings.control_dt_s, 9),
         poses=np.asarray(poses), commands=np.asarray(commands, dtype=np.float64).reshape(-1, 2),
         extra={"classes": classes},
     )
@@ -194,7 +194,7 @@ def run_velocity_trial(
     pose = _pose(sim)
     poses, commands = [pose.copy()], []
     controller.reset()
-    max_ticks = int(math.ceil(settings.time_budget_s / settings.control_dt_s - 1e-9))
+    max_ticks = math.ceil(settings.time_budget_s / settings.control_dt_s - 1e-9)
     collided = False
     for _ in range(max_ticks):
         if math.hypot(goal[0] - pose[0], goal[1] - pose[1]) <= settings.success_radius_m:
@@ -210,10 +210,10 @@ def run_velocity_trial(
             break
     success = not collided and math.hypot(goal[0] - pose[0], goal[1] - pose[1]) <= \
         settings.success_radius_m
-    time_s = len(commands) * settings.control_dt_s
+    time_s = round(len(commands) * settings.control_dt_s, 9)
     return TrialOutcome(
         success=success, collided=collided, timed_out=not success and not collided,
-        decision_steps=int(math.ceil(time_s / settings.decision_time_s - 1e-9)),
+        decision_steps=math.ceil(time_s / settings.decision_time_s - 1e-9),
         time_s=time_s, poses=np.asarray(poses),
         commands=np.asarray(commands, dtype=np.float64).reshape(-1, 2),
     )

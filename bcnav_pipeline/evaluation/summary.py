@@ -17,13 +17,13 @@ import numpy as np
 import pandas as pd
 
 from bcnav_pipeline.evaluation import methods as Mth
-from bcnav_pipeline.evaluation.trials import WORLD_ROLES
 from bcnav_pipeline.evaluation.metrics import (
     bootstrap_over_seeds,
     compare_against_reference,
     standard_error,
     success_rate,
 )
+from bcnav_pipeline.evaluation.trials import WORLD_ROLES
 
 GROUP_KEYS = ["suite", "world_role", "world"]
 METRICS = ("success", "inv_mhd")
@@ -130,6 +130,22 @@ def summarize_trials(
     methods_df = pd.DataFrame(method_rows)
     comparisons_df = pd.DataFrame(comparison_rows)
     return Summary(methods=methods_df, comparisons=comparisons_df)
+
+
+def per_task_table(trials: pd.DataFrame) -> pd.DataFrame:
+    """One row per (suite, world, task, method): trials, success rate, mean inverse MHD of the
+    successful trials, collision rate, mean decision steps."""
+    rows = []
+    for (suite, world, task, method), g in trials.groupby(
+            ["suite", "world", "task_id", "method"], sort=True):
+        inv = g.loc[g["success"], "inv_mhd"].to_numpy(dtype=np.float64)
+        inv = inv[~np.isnan(inv)]
+        rows.append({"suite": suite, "world": world, "task_id": task, "method": method,
+                     "n_trials": len(g), "success_rate": float(g["success"].mean()),
+                     "inv_mhd_mean": float(inv.mean()) if inv.size else math.nan,
+                     "collision_rate": float(g["collided"].mean()),
+                     "decision_steps_mean": float(g["decision_steps"].mean())})
+    return pd.DataFrame(rows)
 
 
 def significance_marks(summary: Summary) -> dict[tuple[str, str, str], bool]:

@@ -116,7 +116,7 @@ def synthetic_trials(
                             suite=suite, world=name, world_role=role, task_id=task_id,
                             method=method, seed=s, trial=k, success=success, collided=collided,
                             timed_out=not success and not collided,
-                            decision_steps=int(math.ceil(length / 2.0)),
+                            decision_steps=math.ceil(length / 2.0),
                             path_length_m=length, time_s=length / 0.8,
                             min_target_clearance_m=float(abs(rng.normal(1.5, 0.5))),
                             inv_mhd=trajectory_inverse_mhd(traj, reference) if success

@@ -28,9 +28,28 @@ from bcnav_pipeline.nav.local_planner import (
     LocalCommand,
     drive_to_waypoint,
 )
+from bcnav_pipeline.nav.sampling import SamplingError, StartGoal, sample_start_goal
+from bcnav_pipeline.nav.stack import NavStack
 
 __all__ = [
-    "FREE", "INSCRIBED", "LETHAL", "MAX_NON_OBSTACLE", "Costmap", "build_costmap", "inflate",
-    "rasterize_obstacles", "Footprint", "GlobalPlanner", "NoPathError", "lookahead_point",
-    "DWAPlanner", "FollowResult", "LocalCommand", "drive_to_waypoint",
+    "FREE",
+    "INSCRIBED",
+    "LETHAL",
+    "MAX_NON_OBSTACLE",
+    "Costmap",
+    "DWAPlanner",
+    "FollowResult",
+    "Footprint",
+    "GlobalPlanner",
+    "LocalCommand",
+    "NavStack",
+    "NoPathError",
+    "SamplingError",
+    "StartGoal",
+    "build_costmap",
+    "drive_to_waypoint",
+    "inflate",
+    "lookahead_point",
+    "rasterize_obstacles",
+    "sample_start_goal",
 ]

@@ -120,9 +120,8 @@ class Costmap:
             & (xy[..., 1] < oy + self.size_xy_m[1])
         )
 
-    def window(self, lo_xy_m: np.ndarray, hi_xy_m: np.ndarray) -> "Costmap":
+    def window(self, lo_xy_m: np.ndarray, hi_xy_m: np.ndarray) -> Costmap:
         """The sub-costmap of whole cells covering ``[lo, hi]`` (clipped to the map)."""
-        ny, nx = self.cost.shape
         ix0, iy0 = self.cell_of(np.asarray(lo_xy_m, dtype=np.float64))
         ix1, iy1 = self.cell_of(np.asarray(hi_xy_m, dtype=np.float64))
         ix0, iy0, ix1, iy1 = int(ix0), int(iy0), int(ix1) + 1, int(iy1) + 1

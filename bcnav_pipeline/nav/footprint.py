@@ -27,7 +27,7 @@ class Footprint:
     num_circles: int = 3
 
     @classmethod
-    def from_robot(cls, robot: RobotParams, num_circles: int = 3) -> "Footprint":
+    def from_robot(cls, robot: RobotParams, num_circles: int = 3) -> Footprint:
         return cls(length_m=robot.length_m, width_m=robot.width_m, num_circles=num_circles)
 
     @property

@@ -6,10 +6,12 @@ following the predecessor tree. The potential depends only on the goal and the s
 so it is computed once per goal and cached: re-planning from a new pose (every decision of the
 demonstrator) then costs only the path extraction (~0.1 ms).
 
-Speed: on the 62x31 m world a full potential takes ~5 ms on the default 0.1 m planning grid
-(1/4 of the cells of the 0.05 m local costmap would take ~4x longer). The planning grid is
-built from the same world with the same inflation (:func:`~bcnav_pipeline.nav.costmap.
-build_costmap` with ``resolution_m``), so the plan respects the Nav2 cost semantics.
+Speed: on the 62x31 m world the planning grid (default 0.1 m, ``nav.global_planner.
+resolution_m``) has 620x310 cells; only the ~95k traversable ones are graph nodes, and a fresh
+potential plus path takes ~15-25 ms on the 2-core development machine (load-dependent; the
+0.05 m local costmap would have 4x the cells). The planning grid is built from the same world
+with the same inflation (:func:`~bcnav_pipeline.nav.costmap.build_costmap` with
+``resolution_m``), so the plan respects the Nav2 cost semantics.
 
 Edge cost between neighbouring cells a, b: ``length_m * (1 + cost_weight * (c_a + c_b) /
 (2 * 252))``; cells with cost >= ``INSCRIBED``, or nearer than ``min_clearance_m`` to an
@@ -51,17 +53,24 @@ class GlobalPlanner:
     _potential: np.ndarray | None = field(default=None, init=False, repr=False)
     _predecessors: np.ndarray | None = field(default=None, init=False, repr=False)
     _potential_table: np.ndarray | None = field(default=None, init=False, repr=False)
+    _source_cell: int | None = field(default=None, init=False, repr=False)
 
     def __post_init__(self) -> None:
         self._traversable = (self.costmap.cost < INSCRIBED) & (
             self.costmap.distance_m >= self.min_clearance_m
         )
+        # Graph nodes are the traversable cells only (about half of a built-up world), with
+        # both edge directions stored so Dijkstra runs in directed mode (no symmetrising per
+        # call): together ~2x faster than the plain full grid.
+        self._nodes = np.flatnonzero(self._traversable.ravel())
+        self._node_of = np.full(self._traversable.size, -1, dtype=np.int64)
+        self._node_of[self._nodes] = np.arange(len(self._nodes))
         self._graph = self._build_graph()
 
     def _build_graph(self) -> sp.csr_matrix:
         cost = self.costmap.cost
         ny, nx = cost.shape
-        index = np.arange(ny * nx).reshape(ny, nx)
+        index = self._node_of.reshape(ny, nx)
         weight = 1.0 + self.cost_weight * cost.astype(np.float64) / MAX_NON_OBSTACLE
         rows, cols, vals = [], [], []
         for dy, dx in _NEIGHBOUR_STEPS:
@@ -69,10 +78,11 @@ class GlobalPlanner:
             b = (slice(dy, ny), slice(max(0, dx), nx + min(0, dx) if dx < 0 else nx))
             ok = self._traversable[a] & self._traversable[b]
             length_m = float(np.hypot(dx, dy)) * self.costmap.resolution_m
-            rows.append(index[a][ok])
-            cols.append(index[b][ok])
-            vals.append((length_m * 0.5 * (weight[a] + weight[b]))[ok])
-        n = ny * nx
+            w = (length_m * 0.5 * (weight[a] + weight[b]))[ok]
+            rows += [index[a][ok], index[b][ok]]
+            cols += [index[b][ok], index[a][ok]]
+            vals += [w, w]
+        n = len(self._nodes)
         return sp.csr_matrix(
             (np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(n, n)
         )
@@ -81,15 +91,41 @@ class GlobalPlanner:
         ix, iy = self.costmap.cell_of(np.asarray(xy_m, dtype=np.float64))
         return int(iy) * self.costmap.shape[1] + int(ix)
 
-    def set_goal(self, goal_xy_m: np.ndarray) -> None:
-        """Compute (or reuse) the cost-to-go potential of ``goal_xy_m``."""
+    def _nearest_traversable(self, cell: int, radius_m: float) -> int | None:
+        """``cell`` if traversable, else the nearest traversable cell within ``radius_m``."""
+        if self._traversable.flat[cell]:
+            return cell
+        ny, nx = self.costmap.shape
+        r = int(np.ceil(radius_m / self.costmap.resolution_m))
+        cx, cy = cell % nx, cell // nx
+        ys, xs = np.mgrid[max(0, cy - r):min(ny, cy + r + 1), max(0, cx - r):min(nx, cx + r + 1)]
+        d2 = (xs - cx) ** 2 + (ys - cy) ** 2
+        ok = self._traversable[ys, xs] & (d2 <= r * r)
+        if not ok.any():
+            return None
+        k = int(np.argmin(np.where(ok, d2, np.iinfo(np.int64).max)))
+        return int(ys.ravel()[k] * nx + xs.ravel()[k])
+
+    def set_goal(self, goal_xy_m: np.ndarray, snap_radius_m: float = 0.5) -> None:
+        """Compute (or reuse) the cost-to-go potential of ``goal_xy_m``. A goal in a
+        non-traversable cell snaps to the nearest traversable one within ``snap_radius_m``
+        (none there: every potential is inf)."""
         goal_cell = self._flat(goal_xy_m)
         if goal_cell == self._goal_cell:
             return
-        potential, predecessors = dijkstra(
-            self._graph, directed=False, indices=goal_cell, return_predecessors=True
-        )
+        potential = np.full(self._traversable.size, np.inf)
+        predecessors = np.full(self._traversable.size, _NO_PREDECESSOR, dtype=np.int64)
+        source = self._nearest_traversable(goal_cell, snap_radius_m)
+        if source is not None:
+            pot_nodes, pred_nodes = dijkstra(
+                self._graph, directed=True, indices=int(self._node_of[source]),
+                return_predecessors=True,
+            )
+            potential[self._nodes] = pot_nodes
+            has_pred = pred_nodes >= 0
+            predecessors[self._nodes[has_pred]] = self._nodes[pred_nodes[has_pred]]
         self._goal_cell, self._potential, self._predecessors = goal_cell, potential, predecessors
+        self._source_cell = source
         self._potential_table = None
 
     def cost_to_go(self, xy_m: np.ndarray) -> float:
@@ -133,7 +169,7 @@ class GlobalPlanner:
             )
         cells = [cell]
         pred = self._predecessors
-        while cells[-1] != self._goal_cell:
+        while cells[-1] != self._source_cell:
             cells.append(int(pred[cells[-1]]))
         flat = np.asarray(cells)
         nx = self.costmap.shape[1]

@@ -2,15 +2,22 @@
 
 Each control tick :meth:`DWAPlanner.command` samples ``linear_samples x angular_samples``
 velocity pairs inside the dynamic window (what the acceleration limits allow within one control
-period), rolls each out as a constant-velocity arc for ``sim_time_s``, discards the ones whose
-footprint (covering circles, :class:`~bcnav_pipeline.nav.footprint.Footprint`) comes closer to
-an obstacle than ``circle_radius + footprint_padding_m``, and picks the lowest score::
+period), rolls each out as a constant-velocity arc for ``sim_time_s`` (0.1 s steps), discards
+the ones whose footprint (covering circles, :class:`~bcnav_pipeline.nav.footprint.Footprint`)
+comes closer to an obstacle than ``circle_radius + footprint_padding_m``, and picks the lowest
+score::
 
-    path_distance_bias * |end - waypoint|                 [m]
-  + heading_bias       * |heading error at the end|       [rad]
-  + obstacle_cost_bias * max costmap cost along the arc   [0..252]
+    path_distance_bias * goal distance at the end of the arc   [m]
+  + heading_bias       * |heading error at the end|            [rad]
+  + obstacle_cost_bias * max costmap cost along the arc        [0..252]
+                         less the cost of the robot's cell (clipped at 0)
 
-All trajectories are scored at once in numpy (the hot path of generation and evaluation).
+The goal distance is, as in base_local_planner's goal map, the cost-to-go of a small grid
+Dijkstra from the waypoint over a window around robot and waypoint (built once per waypoint on
+the planning costmap), so arcs are not drawn into dead ends behind corners; without a
+``goal_costmap`` it is Euclidean. All trajectories are scored at once in numpy (the hot path of
+generation and evaluation: ~1,300 ticks/s on the 2-core development machine under load).
+
 :func:`drive_to_waypoint` runs the planner against any ``step(v, omega) -> (pose, collided)``
 callback (the simulator) and reports ``reached`` / ``blocked`` / ``timed_out`` / ``collided``
 / ``stopped``. Pure numpy, no I/O, no simulator import.
@@ -19,8 +26,9 @@ callback (the simulator) and reports ``reached`` / ``blocked`` / ``timed_out`` /
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Callable, Literal
+from typing import Literal
 
 import numpy as np
 
@@ -70,10 +78,13 @@ class DWAPlanner:
         self.footprint = Footprint.from_robot(robot)
         self.required_clearance_m = self.footprint.circle_radius_m + params.footprint_padding_m
         self._offsets = self.footprint.circle_offsets_m()
-        steps = max(1, int(round(params.sim_time_s / _ROLLOUT_DT_S)))
+        steps = max(1, round(params.sim_time_s / _ROLLOUT_DT_S))
         self._t_s = _ROLLOUT_DT_S * np.arange(1, steps + 1)
-        self._lin = np.linspace(0.0, 1.0, params.linear_samples)
-        self._ang = np.linspace(-1.0, 1.0, params.angular_samples)
+        lin, ang = np.meshgrid(np.linspace(0.0, 1.0, params.linear_samples),
+                               np.linspace(-1.0, 1.0, params.angular_samples), indexing="ij")
+        self._lin_grid, self._ang_grid = lin.ravel(), ang.ravel()
+        centre = np.flatnonzero(np.abs(self._offsets) < 1e-12)
+        self._centre_circle = int(centre[0]) if len(centre) else None
 
     # -- geometry ---------------------------------------------------------------------------
 
@@ -94,30 +105,15 @@ class DWAPlanner:
         return bool(self.footprint_clearance_m(pose) >= self.required_clearance_m)
 
     def _window(self, v_mps: float, omega_radps: float) -> tuple[np.ndarray, np.ndarray]:
+        """The sampled (v, omega) pairs of the dynamic window, each shape (S,)."""
         r, dt = self.robot, self.control_dt_s
         v_lo = max(-r.max_reverse_speed_mps, v_mps - r.max_accel_mps2 * dt)
         v_hi = min(r.max_speed_mps, v_mps + r.max_accel_mps2 * dt)
         w_lo = max(-r.max_yaw_rate_radps, omega_radps - r.max_yaw_accel_radps2 * dt)
         w_hi = min(r.max_yaw_rate_radps, omega_radps + r.max_yaw_accel_radps2 * dt)
-        v = v_lo + (v_hi - v_lo) * self._lin
-        w_mid, w_half = (w_lo + w_hi) / 2.0, (w_hi - w_lo) / 2.0
-        w = w_mid + w_half * self._ang
-        vv, ww = np.meshgrid(v, w, indexing="ij")
-        return vv.ravel(), ww.ravel()
-
-    def rollout(self, pose: np.ndarray, v_mps: np.ndarray, omega_radps: np.ndarray) -> np.ndarray:
-        """Constant-velocity arcs from ``pose``: shape (S, K, 3) at ``K`` rollout steps."""
-        x0, y0, th0 = (float(p) for p in pose)
-        v = np.asarray(v_mps, dtype=np.float64)[:, None]
-        w = np.asarray(omega_radps, dtype=np.float64)[:, None]
-        t = self._t_s[None, :]
-        th = th0 + w * t
-        straight = np.abs(w) < 1e-6
-        r = v / np.where(straight, 1.0, w)
-        s0, c0 = math.sin(th0), math.cos(th0)
-        x = np.where(straight, x0 + v * t * c0, x0 + r * (np.sin(th) - s0))
-        y = np.where(straight, y0 + v * t * s0, y0 - r * (np.cos(th) - c0))
-        return np.stack([x, y, np.broadcast_to(th, x.shape)], axis=-1)
+        v = v_lo + (v_hi - v_lo) * self._lin_grid
+        w = (w_lo + w_hi) / 2.0 + (w_hi - w_lo) / 2.0 * self._ang_grid
+        return v, w
 
     def reset(self) -> None:
         """Forget the cached goal map (start of an episode: results then depend only on the
@@ -127,11 +123,14 @@ class DWAPlanner:
 
     # -- goal distance ----------------------------------------------------------------------
 
-    def _goal_distance_m(self, pose: np.ndarray, goal: np.ndarray, xy: np.ndarray) -> np.ndarray:
-        """Distance to ``goal`` from points ``(..., 2)``: the obstacle-aware grid potential of a
-        window around robot and goal (base_local_planner's goal map) when a ``goal_costmap``
-        is set and the goal cell is reachable, else Euclidean."""
-        euclid = np.hypot(goal[0] - xy[..., 0], goal[1] - xy[..., 1])
+    def _goal_distance_m(
+        self, pose: np.ndarray, goal: np.ndarray, x: np.ndarray, y: np.ndarray,
+        euclid: np.ndarray,
+    ) -> np.ndarray:
+        """Distance to ``goal`` from points ``(x, y)`` (``euclid``: their Euclidean distance):
+        the obstacle-aware grid potential of a window around robot and goal
+        (base_local_planner's goal map) when a ``goal_costmap`` is set and the goal cell is
+        reachable, else Euclidean."""
         if self.goal_costmap is None:
             return euclid
         key = (float(goal[0]), float(goal[1]))
@@ -143,7 +142,7 @@ class DWAPlanner:
             self._goal_map.set_goal(goal)
             self._goal_map_for = key
         assert self._goal_map is not None
-        pot = self._goal_map.potential_at(xy)
+        pot = self._goal_map.potential_table[self._goal_map.costmap.flat_index(x, y)]
         if not np.isfinite(pot).any():
             return euclid
         # Unreachable cells: keep them ordered by Euclidean distance, behind every reachable one.
@@ -161,37 +160,61 @@ class DWAPlanner:
         if math.hypot(goal[0] - pose[0], goal[1] - pose[1]) <= self.params.goal_tolerance_m:
             return LocalCommand(0.0, 0.0, "reached")
         v, w = self._window(*velocity)
-        traj = self.rollout(pose, v, w)
-        tx, ty, tyaw = traj[..., 0], traj[..., 1], traj[..., 2]
+        x0, y0, th0 = float(pose[0]), float(pose[1]), float(pose[2])
+        # Constant-velocity arcs, (S, K); sin/cos of the headings serve the footprint too.
+        t = self._t_s[None, :]
+        th = th0 + w[:, None] * t
+        sin_th, cos_th = np.sin(th), np.cos(th)
+        straight = np.abs(w) < 1e-6
+        r = (v / np.where(straight, 1.0, w))[:, None]
+        s0, c0 = math.sin(th0), math.cos(th0)
+        vt = v[:, None] * t
+        sc = straight[:, None]
+        tx = np.where(sc, x0 + vt * c0, x0 + r * (sin_th - s0))
+        ty = np.where(sc, y0 + vt * s0, y0 - r * (cos_th - c0))
         cm = self.costmap
-        clearance = self._circle_clearance(tx, ty, tyaw).min(axis=(1, 2))
-        now_clearance = float(self.footprint_clearance_m(pose))
-        # Moves that keep the required clearance are admissible; so, when the robot already
-        # brushes an obstacle, are moves that do not bring it any closer (escape).
-        threshold = min(self.required_clearance_m, now_clearance - 1e-6)
-        admissible = clearance >= threshold
-        if not admissible.any():
+        off = self._offsets
+        idx = cm.flat_index(tx[..., None] + cos_th[..., None] * off,
+                            ty[..., None] + sin_th[..., None] * off)  # (S, K, circles)
+        clearance = cm.clearance_table[idx].min(axis=(1, 2))
+        now_clearance = float(self.footprint_clearance_m(pose)) - 1e-6
+        # Moves that keep the required clearance (circle radius + padding) are admissible; so,
+        # when the robot already brushes an obstacle, are moves that do not bring it any closer
+        # (escape). When that leaves no move, the padding is dropped (the clearance lookup is
+        # conservative by a cell diagonal already): a robot parallel to a wall must not freeze
+        # because its circles cross into the next 5 cm column.
+        thresholds = (min(self.required_clearance_m, now_clearance),
+                      min(self.footprint.circle_radius_m, now_clearance))
+        if not (clearance >= thresholds[-1]).any():
             return LocalCommand(0.0, 0.0, "blocked")
         p = self.params
-        goal_dist = self._goal_distance_m(pose, goal, traj[..., :2])
+        euclid = np.hypot(goal[0] - tx, goal[1] - ty)
+        goal_dist = self._goal_distance_m(pose, goal, tx, ty, euclid)
         dist_m = goal_dist[:, -1]
         # The closest approach along the arc counts too, so slowing down near the waypoint
         # is not penalised for the overshoot of a constant-velocity rollout.
-        along = np.hypot(goal[0] - tx, goal[1] - ty).min(axis=1)
-        bearing = np.arctan2(goal[1] - ty[:, -1], goal[0] - tx[:, -1]) - tyaw[:, -1]
+        along = euclid.min(axis=1)
+        bearing = np.arctan2(goal[1] - ty[:, -1], goal[0] - tx[:, -1]) - th[:, -1]
         heading_err = np.abs(np.arctan2(np.sin(bearing), np.cos(bearing)))
         heading_err = np.where(along <= p.goal_tolerance_m, 0.0, heading_err)
-        obstacle = cm.cost_table[cm.flat_index(tx, ty)].max(axis=1).astype(np.float64)
+        centre_idx = idx[..., self._centre_circle] if self._centre_circle is not None else (
+            cm.flat_index(tx, ty))
+        # Only cost *gained* along the arc counts, so a robot already in inflated space is
+        # not frozen there by arcs that stay at its current cost level.
+        now_cost = float(cm.cost_table[cm.flat_index(np.array(x0), np.array(y0))])
+        obstacle = np.maximum(cm.cost_table[centre_idx].max(axis=1) - now_cost, 0.0)
         score = (
             p.path_distance_bias * np.minimum(dist_m, goal_dist.min(axis=1) + p.goal_tolerance_m)
             + p.heading_bias * heading_err
             + p.obstacle_cost_bias * obstacle
         )
-        score = np.where(admissible, score, np.inf)
-        best = int(np.argmin(score))
-        if abs(v[best]) < _STUCK_SPEED and abs(w[best]) < _STUCK_SPEED:
-            return LocalCommand(0.0, 0.0, "blocked")
-        return LocalCommand(float(v[best]), float(w[best]), "driving")
+        moving = (np.abs(v) >= _STUCK_SPEED) | (np.abs(w) >= _STUCK_SPEED)
+        for threshold in thresholds:
+            masked = np.where(clearance >= threshold, score, np.inf)
+            best = int(np.argmin(masked))
+            if np.isfinite(masked[best]) and moving[best]:
+                return LocalCommand(float(v[best]), float(w[best]), "driving")
+        return LocalCommand(0.0, 0.0, "blocked")
 
 
 @dataclass(frozen=True)
@@ -226,8 +249,8 @@ def drive_to_waypoint(
     """
     pose = np.asarray(pose, dtype=np.float64)
     goal = np.asarray(waypoint_xy_m, dtype=np.float64)[:2]
-    max_ticks = int(math.ceil(planner.params.timeout_s / planner.control_dt_s))
-    patience_ticks = int(math.ceil(planner.params.progress_timeout_s / planner.control_dt_s))
+    max_ticks = math.ceil(planner.params.timeout_s / planner.control_dt_s)
+    patience_ticks = math.ceil(planner.params.progress_timeout_s / planner.control_dt_s)
     blocked = 0
     best_m, best_tick = math.inf, 0
     for tick in range(max_ticks):

@@ -30,7 +30,7 @@ class NavStack:
         nav: NavParams,
         sim: SimParams,
         semantic_extra_inflation_m: float = 0.0,
-    ) -> "NavStack":
+    ) -> NavStack:
         """Build the stack; ``semantic_extra_inflation_m`` > 0 gives the global planner the
         wide berth around target-labelled obstacles (the human stand-in). The local planner's
         costmap is always the plain one (its collision checks need the true geometry)."""

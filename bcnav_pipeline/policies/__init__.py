@@ -34,13 +34,16 @@ _LAZY = {
 
 __all__ = [
     "MethodSpec",
+    "Policy",
     "PolicyConfig",
     "PolicyConfigError",
     "UnknownMethodError",
+    "compute_stats",
+    "default_config",
     "get_method",
+    "make_policy",
     "method_names",
     "register_method",
-    *_LAZY,
 ]
 
 

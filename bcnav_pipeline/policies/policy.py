@@ -19,9 +19,7 @@ class Policy(nn.Module):
     :meth:`predict` maps dataset-style columns to actions (what evaluation calls).
     """
 
-    def __init__(
-        self, method: str, config: PolicyConfig, model: nn.Module, processor: Processor
-    ) -> None:
+    def __init__(self, method: str, config: PolicyConfig, model: nn.Module, processor: Processor) -> None:
         super().__init__()
         self.method = method
         self.config = config
@@ -68,9 +66,7 @@ def make_policy(method: str, config: PolicyConfig, stats: Stats) -> Policy:
     spec = get_method(method)
     expected = spec.config_cls()
     if not isinstance(config, expected):
-        raise TypeError(
-            f"method {method!r} needs a {expected.__name__}, got {type(config).__name__}"
-        )
+        raise TypeError(f"method {method!r} needs a {expected.__name__}, got {type(config).__name__}")
     model = spec.model_cls()(config)
     processor = spec.processor_cls()(config, stats)
     return Policy(method, config, model, processor)

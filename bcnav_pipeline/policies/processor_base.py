@@ -11,7 +11,8 @@ Stats are plain JSON data: ``{name: {"mean": [...], "std": [...], ...}}``.
 
 from __future__ import annotations
 
-from typing import Any, Mapping
+from collections.abc import Mapping
+from typing import Any
 
 import torch
 
@@ -68,7 +69,12 @@ def require(columns: Columns, key: str, shape: tuple[int, ...]) -> torch.Tensor:
 
 
 class Processor:
-    """Base processor; subclasses implement the four methods below."""
+    """Base processor; subclasses implement the methods below.
+
+    ``input_keys``: the columns :meth:`inputs` reads (what an evaluator must provide).
+    """
+
+    input_keys: tuple[str, ...] = ()
 
     def __init__(self, config: Any, stats: Stats) -> None:
         self.config = config

@@ -122,15 +122,19 @@ def metrics_dict(summary: Summary) -> dict[str, Any]:
     return out
 
 
-def _sample_rollouts(trials: pd.DataFrame, per_method_task: int) -> dict[str, list[np.ndarray]]:
-    out: dict[str, list[np.ndarray]] = {}
+def sample_rollouts(trials: pd.DataFrame, per_method_task: int
+                    ) -> dict[str, list[tuple[np.ndarray, bool]]]:
+    """Per method, up to ``per_method_task`` trajectories of each task, successful trials
+    first (in seed, trial order), as ``(xy (T, 2), success)``."""
+    out: dict[str, list[tuple[np.ndarray, bool]]] = {}
     if per_method_task <= 0:
         return out
     for method in Mth.ordered(set(trials["method"])):
-        rows = trials[trials["method"] == method]
+        rows = trials[trials["method"] == method].assign(_fail=lambda d: ~d["success"])
+        rows = rows.sort_values(["task_id", "_fail", "seed", "trial"], kind="stable")
         picked = rows.groupby("task_id", sort=True).head(per_method_task)
-        trajs = [trajectory_xy(r) for _, r in picked.iterrows()]
-        out[method] = [t for t in trajs if len(t) >= 2]
+        out[method] = [(trajectory_xy(r), bool(r["success"])) for _, r in picked.iterrows()
+                       if len(r["traj_x_m"]) >= 2]
     return out
 
 
@@ -151,7 +155,7 @@ def _world_section(suite: str, role: str, world_name: str, inputs: ReportInputs,
                                  & (inputs.trials["world"] == world_name)]
     fig3 = figures.world_map_png(
         world, demos=demos, average_demos=averages,
-        rollouts=_sample_rollouts(world_trials, params.rollouts_per_method_in_map),
+        rollouts=sample_rollouts(world_trials, params.rollouts_per_method_in_map),
         title=f"{world_name}: human demonstrations and sample rollouts",
     )
     return WorldSection(suite=suite, role=role, world=world_name, fig4_svg=fig4,

@@ -9,19 +9,19 @@ import io
 import logging
 import math
 import re
-from typing import Callable, Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-import pandas as pd  # noqa: E402
-from matplotlib.axes import Axes  # noqa: E402
-from matplotlib.patches import Circle, Polygon  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
+import pandas as pd
+from matplotlib.axes import Axes
+from matplotlib.patches import Circle, Polygon
 
-from bcnav_pipeline.evaluation import methods as Mth  # noqa: E402
-from bcnav_pipeline.worlds import World  # noqa: E402
+from bcnav_pipeline.evaluation import methods as Mth
+from bcnav_pipeline.worlds import World
 
 logger = logging.getLogger(__name__)
 
@@ -172,7 +172,8 @@ def _map_renderer() -> Callable[[World, Axes], Axes]:
 
     def render(world: World, ax: Axes) -> Axes:
         try:
-            out = render_world_map(world, ax=ax)
+            out = render_world_map(world, ax=ax, show_tasks=False, show_spawn_regions=False,
+                                   legend=False)
         except Exception:  # a renderer bug must not cost the whole report
             logger.exception("viz.render_world_map failed; drawing the world myself")
             ax.cla()
@@ -187,11 +188,12 @@ def world_map_png(
     *,
     demos: Mapping[str, Sequence[np.ndarray]],
     average_demos: Mapping[str, np.ndarray],
-    rollouts: Mapping[str, Sequence[np.ndarray]],
+    rollouts: Mapping[str, Sequence[tuple[np.ndarray, bool]]],
     title: str,
 ) -> bytes:
     """Fig. 3 for one world: obstacles, per task the human demos (thin black), their average
-    (dashed black), and sample rollouts of each method (coloured), start (o) and goal (*)."""
+    (dashed black), and sample rollouts ``(xy, success)`` of each method (coloured; solid when
+    successful, dotted when not), start (o) and goal (*) of each eval task."""
     with plt.rc_context(_rc()):
         width, depth = world.size_xy_m
         scale = 7.5 / max(width, depth)
@@ -204,9 +206,11 @@ def world_map_png(
                 avg = average_demos[task_id]
                 ax.plot(avg[:, 0], avg[:, 1], color=HUMAN_COLOR, linewidth=1.4, linestyle="--")
         for method, trajectories in rollouts.items():
-            for i, traj in enumerate(trajectories):
-                ax.plot(traj[:, 0], traj[:, 1], color=method_color(method), linewidth=1.0,
-                        alpha=0.85, label=Mth.display_name(method) if i == 0 else None)
+            for i, (traj, success) in enumerate(trajectories):
+                ax.plot(traj[:, 0], traj[:, 1], color=method_color(method),
+                        linewidth=1.2 if success else 0.7, alpha=0.9 if success else 0.5,
+                        linestyle="-" if success else ":",
+                        label=Mth.display_name(method) if i == 0 else None)
         for task_id, task in world.tasks_of_kind("eval").items():
             ax.plot(*task.start_xy_m, marker="o", color="black", markersize=5)
             ax.plot(*task.goal_xy_m, marker="*", color="#d62728", markersize=9)

@@ -6,7 +6,8 @@ from __future__ import annotations
 import html
 import json
 import math
-from typing import TYPE_CHECKING, Any, Callable, Sequence
+from collections.abc import Callable, Sequence
+from typing import TYPE_CHECKING, Any
 
 import pandas as pd
 import yaml
@@ -74,6 +75,9 @@ def _p_text(p: Any) -> str:
 
 
 def pm(value: Any, err: Any, digits: int = 3) -> str:
+    """``value ± err``; just a dash when the value is missing."""
+    if value is None or (isinstance(value, float) and math.isnan(value)):
+        return "&ndash;"
     return f"{fmt(value, digits)} &plusmn; {fmt(err, digits)}"
 
 
@@ -101,7 +105,7 @@ def _p_lookup(comp: pd.DataFrame) -> dict[tuple[str, str, str], dict[str, Any]]:
     return {(r["world"], r["metric"], r["other"]): r for r in comp.to_dict("records")}
 
 
-def _method_rows(section: "WorldSection") -> list[dict[str, Any]]:
+def _method_rows(section: WorldSection) -> list[dict[str, Any]]:
     pvals = _p_lookup(section.comparisons)
     rows = []
     for r in section.rows.to_dict("records"):
@@ -133,7 +137,7 @@ def _identity(v: Any) -> str:
     return "&ndash;" if v is None else str(v)
 
 
-def _world_table(section: "WorldSection") -> str:
+def _world_table(section: WorldSection) -> str:
     rows = _method_rows(section)
     for r in rows:
         r["p_success_cell"] = _p_cell(r, "success")
@@ -157,7 +161,29 @@ def _world_table(section: "WorldSection") -> str:
     return table(rows, cols, lambda r: "extra" if r["method"] in Mth.EXTRA_ROWS else "")
 
 
-def _seed_table(section: "WorldSection") -> str:
+def _task_table(trials: pd.DataFrame, world: str) -> str:
+    """Tasks as rows, methods as columns: success rate / mean MHD⁻¹ per cell."""
+    from bcnav_pipeline.evaluation.summary import per_task_table
+
+    t = per_task_table(trials[trials["world"] == world])
+    if t.empty:
+        return ""
+    methods = Mth.ordered(set(t["method"]))
+    head = "".join(f"<th>{html.escape(Mth.display_name(m))}</th>" for m in methods)
+    body = []
+    for task, g in t.groupby("task_id", sort=True):
+        cells = []
+        for m in methods:
+            r = g[g["method"] == m]
+            cells.append("<td>&ndash;</td>" if r.empty else
+                         f"<td>{fmt(r.iloc[0]['success_rate'], 2)} / "
+                         f"{fmt(r.iloc[0]['inv_mhd_mean'], 2)}</td>")
+        body.append(f'<tr><td class="l">{_text(task)}</td>{"".join(cells)}</tr>')
+    return (f'<table><thead><tr><th class="l">task</th>{head}</tr></thead>'
+            f"<tbody>{''.join(body)}</tbody></table>")
+
+
+def _seed_table(section: WorldSection) -> str:
     rows = _method_rows(section)
     for r in rows:
         r["succ_seed"] = (f"{fmt(r['success_seed_mean'])} [{fmt(r['success_seed_ci_low'])}, "
@@ -242,6 +268,13 @@ def _extra_rows_table(summary: Summary) -> str:
     return table(rows, cols)
 
 
+def _cell(v: Any) -> str:
+    """Text as is, whole numbers without decimals, other numbers with 3."""
+    if isinstance(v, bool) or not isinstance(v, (int, float)):
+        return _text(v)
+    return fmt(v, 0 if float(v).is_integer() else 3)
+
+
 def _kv_table(data: dict[str, Any]) -> str:
     rows = [{"k": k, "v": v} for k, v in data.items()]
     return table(rows, [("k", "", _text), ("v", "", lambda v: _text(v) if not isinstance(
@@ -255,13 +288,14 @@ def _stage_timing_rows(stage_runs: dict[str, dict[str, Any]]) -> list[dict[str, 
         wall = next((run[k] for k in keys if isinstance(run.get(k), (int, float))), None)
         seeds = run.get("seeds")
         rows.append({"stage": name, "wall": wall,
-                     "sha": str(run.get("git_sha", run.get("git", "")))[:12],
-                     "seeds": json.dumps(seeds, sort_keys=True) if seeds else "",
-                     "skipped": run.get("skipped", "")})
+                     "sha": str(run.get("git_sha") or "")[:12],
+                     "status": str(run.get("status", "")),
+                     "started": str(run.get("started_at", ""))[:19],
+                     "seeds": json.dumps(seeds, sort_keys=True) if seeds else ""})
     return rows
 
 
-def render_page(*, inputs: "ReportInputs", summary: Summary, sections: list["WorldSection"],
+def render_page(*, inputs: ReportInputs, summary: Summary, sections: list[WorldSection],
                 params: ReportParams) -> str:
     """The whole page as a string."""
     proto = inputs.protocol
@@ -313,11 +347,15 @@ def render_page(*, inputs: "ReportInputs", summary: Summary, sections: list["Wor
             "error bars: standard error over trials; ***: Welch test against bc significant "
             "at the Bonferroni-corrected level. Hatched: extra rows.</figcaption></figure>")
         add(f"<figure class='fig3'><img alt='map of {_text(s.world)}' src='{s.fig3_data_uri}'>"
-            "<figcaption>Fig. 3 analogue: the world (blue: target-labelled obstacles the human "
-            "keeps a wide berth from), held-out human demonstrations (thin black) and their "
-            "average (dashed), sample rollouts per method.</figcaption></figure>")
+            "<figcaption>Fig. 3 analogue: the world (hatched: target-labelled obstacles the "
+            "human keeps a wide berth from), held-out human demonstrations (thin black) and their "
+            f"average (dashed), up to {params.rollouts_per_method_in_map} sample rollout(s) per "
+            "method and task, successful ones first (solid: successful, "
+            "dotted: failed).</figcaption></figure>")
         add("<h3>All metrics</h3>")
         add(_world_table(s))
+        add("<h3>Per task: success rate / mean MHD⁻¹ [1/m]</h3>")
+        add(_task_table(inputs.trials, s.world))
         if int(s.rows["n_seeds"].max() if not s.rows.empty else 0) > 1:
             add("<h3>Over training seeds</h3>")
             add(_seed_table(s))
@@ -333,25 +371,26 @@ def render_page(*, inputs: "ReportInputs", summary: Summary, sections: list["Wor
 
     add("<h2 id='data'>Datasets</h2>")
     if inputs.datasets:
-        cols = [(k, k, _text if k in ("suite", "dataset", "source") else fmt)
-                for k in inputs.datasets[0]]
-        add(table(inputs.datasets, [(k, h, (lambda v: _text(v) if isinstance(v, str)
-                                            else fmt(v, 0) if isinstance(v, (int, float))
-                                            else _text(v))) for k, h, _ in cols]))
+        add(table(inputs.datasets, [(k, k, _cell) for k in inputs.datasets[0]]))
     else:
         add("<p>No dataset summaries available.</p>")
 
     add("<h2 id='prov'>Provenance</h2>")
-    add(_kv_table({k: v for k, v in prov.items() if k != "packages"}))
+    seeds = {"training seeds": proto.get("training_seeds"),
+             "evaluation seed (trial k: start jitter and sensor noise)":
+             proto.get("evaluation_seed"), "bootstrap seed": 0}
+    add(_kv_table({**{k: v for k, v in prov.items() if k != "packages"},
+                   **{k: v for k, v in seeds.items() if v is not None}}))
     if prov.get("packages"):
         add("<h3>Package versions</h3>")
         add(_kv_table(prov["packages"]))
     if inputs.stage_runs:
         add("<h3>Stage runs</h3>")
         add(table(_stage_timing_rows(inputs.stage_runs),
-                  [("stage", "stage", _text), ("wall", "wall time [s]", lambda v: fmt(v, 1)),
-                   ("sha", "git SHA", _text), ("seeds", "seeds", _text),
-                   ("skipped", "skipped", _text)]))
+                  [("stage", "stage", _text), ("status", "status", _text),
+                   ("started", "started (UTC)", _text),
+                   ("wall", "wall time [s]", lambda v: fmt(v, 1)),
+                   ("sha", "git SHA", _text), ("seeds", "seeds", _text)]))
     if inputs.params:
         add("<details><summary>Parameters (params.yaml, resolved)</summary><pre>"
             f"{html.escape(yaml.safe_dump(inputs.params, sort_keys=False))}</pre></details>")

@@ -81,23 +81,27 @@ def dataset_summaries(root: Path, suites: list[str]) -> list[dict[str, Any]]:
                 "episodes": int(info.get("total_episodes", 0)),
                 "frames": int(info.get("total_frames", 0)),
                 "fps": info.get("fps"),
-                "stage": str(prov.get("stage", "")),
+                "stage": str((prov.get("provenance") or {}).get("stage", prov.get("stage", ""))),
+                "sources": ", ".join(f"{k}: {v}" for k, v in sorted(
+                    (prov.get("sources") or {}).items())),
             })
     return rows
 
 
 def stage_runs(root: Path, exclude: tuple[str, ...] = ("report",)) -> dict[str, dict[str, Any]]:
-    """Stage name -> ``stages/<stage>/run.json`` for every stage that has run."""
-    runs = {}
+    """Stage name -> ``stages/<stage>/run.json`` for every stage that has run, in the order
+    they last started."""
+    found = []
     for path in sorted((Path(root) / "stages").glob("*/run.json")):
         name = path.parent.name
         if name in exclude:
             continue
         try:
-            runs[name] = json.loads(path.read_text())
+            found.append((name, json.loads(path.read_text())))
         except json.JSONDecodeError:
             logger.warning("%s: not valid JSON; left out of the report", path)
-    return runs
+    found.sort(key=lambda item: (str(item[1].get("started_at", "")), item[0]))
+    return dict(found)
 
 
 def protocol(params: Params) -> dict[str, Any]:

@@ -72,8 +72,7 @@ class HuskyDriver:
         self.substeps = max(1, round(params.physics_rate_hz / control_rate_hz))
         plane_shape = p.createCollisionShape(p.GEOM_PLANE, physicsClientId=client_id)
         self.ground = p.createMultiBody(0.0, plane_shape, physicsClientId=client_id)
-        p.setCollisionFilterGroupMask(self.ground, -1, GROUND_GROUP, ROBOT_GROUP,
-                                      physicsClientId=client_id)
+        p.setCollisionFilterGroupMask(self.ground, -1, GROUND_GROUP, ROBOT_GROUP, physicsClientId=client_id)
         with _quiet_c_stdout():
             self.body = p.loadURDF(HUSKY_URDF, [0, 0, 0.02], physicsClientId=client_id)
         names = {
@@ -83,8 +82,9 @@ class HuskyDriver:
         self.left = [names[n] for n in WHEEL_JOINTS_LEFT]
         self.right = [names[n] for n in WHEEL_JOINTS_RIGHT]
         for link in range(-1, p.getNumJoints(self.body, physicsClientId=client_id)):
-            p.setCollisionFilterGroupMask(self.body, link, ROBOT_GROUP, WORLD_GROUP | GROUND_GROUP,
-                                          physicsClientId=client_id)
+            p.setCollisionFilterGroupMask(
+                self.body, link, ROBOT_GROUP, WORLD_GROUP | GROUND_GROUP, physicsClientId=client_id
+            )
 
     def set_pose(self, x_m: float, y_m: float, yaw_rad: float) -> None:
         p.resetBasePositionAndOrientation(
@@ -108,7 +108,9 @@ class HuskyDriver:
         right = (v_mps + omega_radps * half_track) / radius
         joints = self.left + self.right
         p.setJointMotorControlArray(
-            self.body, joints, p.VELOCITY_CONTROL,
+            self.body,
+            joints,
+            p.VELOCITY_CONTROL,
             targetVelocities=[left, left, right, right],
             forces=[self.params.wheel_max_torque_nm] * 4,
             physicsClientId=self.client_id,

@@ -87,14 +87,20 @@ def build_scene(world: World, client_id: int) -> Scene:
             p.GEOM_MESH, vertices=vertices, indices=indices, physicsClientId=client_id
         )
         body = p.createMultiBody(
-            baseMass=0.0, baseCollisionShapeIndex=mesh, basePosition=[x, y, half_h],
-            baseOrientation=orientation, physicsClientId=client_id,
+            baseMass=0.0,
+            baseCollisionShapeIndex=mesh,
+            basePosition=[x, y, half_h],
+            baseOrientation=orientation,
+            physicsClientId=client_id,
         )
-        p.setCollisionFilterGroupMask(body, -1, WORLD_GROUP, RAY_CALLBACK_GROUP | ROBOT_GROUP,
-                                      physicsClientId=client_id)
+        p.setCollisionFilterGroupMask(
+            body, -1, WORLD_GROUP, RAY_CALLBACK_GROUP | ROBOT_GROUP, physicsClientId=client_id
+        )
         if obstacle.shape == "cylinder":
             shape = p.createCollisionShape(
-                p.GEOM_CYLINDER, radius=obstacle.radius_m, height=obstacle.height_m,
+                p.GEOM_CYLINDER,
+                radius=obstacle.radius_m,
+                height=obstacle.height_m,
                 physicsClientId=client_id,
             )
         else:
@@ -103,12 +109,13 @@ def build_scene(world: World, client_id: int) -> Scene:
                 p.GEOM_BOX, halfExtents=[hx, hy, half_h], physicsClientId=client_id
             )
         solid = p.createMultiBody(
-            baseMass=0.0, baseCollisionShapeIndex=shape,
-            basePosition=[x, y, SHADOW_Z_M + half_h], baseOrientation=orientation,
+            baseMass=0.0,
+            baseCollisionShapeIndex=shape,
+            basePosition=[x, y, SHADOW_Z_M + half_h],
+            baseOrientation=orientation,
             physicsClientId=client_id,
         )
-        p.setCollisionFilterGroupMask(solid, -1, SOLID_GROUP, ROBOT_GROUP,
-                                      physicsClientId=client_id)
+        p.setCollisionFilterGroupMask(solid, -1, SOLID_GROUP, ROBOT_GROUP, physicsClientId=client_id)
         body_ids.append(body)
         solid_ids.append(solid)
     # Room for the bodies created after the obstacles (robot, ground): they map to 'no target'.

@@ -58,9 +58,7 @@ def camera_positions_xy(robot: RobotParams) -> np.ndarray:
     return np.array([[a, b], [-a, b], [-a, -b], [a, -b]])
 
 
-def build_ray_layout(
-    lidar: LidarParams, semantic: SemanticParams, robot: RobotParams
-) -> RayLayout:
+def build_ray_layout(lidar: LidarParams, semantic: SemanticParams, robot: RobotParams) -> RayLayout:
     n = lidar.num_beams
     beam_angles = np.arange(n) * (2 * math.pi / n)
     lidar_dirs = np.stack([np.cos(beam_angles), np.sin(beam_angles), np.zeros(n)], axis=1)
@@ -90,9 +88,7 @@ def build_ray_layout(
     return RayLayout(
         origins=np.concatenate([lidar_origins, sem_origins]),
         directions=np.concatenate([lidar_dirs, sem_dirs]),
-        lengths_m=np.concatenate(
-            [np.full(n, lidar.max_range_m), np.full(len(a), semantic.max_range_m)]
-        ),
+        lengths_m=np.concatenate([np.full(n, lidar.max_range_m), np.full(len(a), semantic.max_range_m)]),
         num_beams=n,
         num_segments=m,
         semantic_segment=segment,

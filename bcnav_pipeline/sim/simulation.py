@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import contextlib
 import logging
 import math
 from dataclasses import dataclass
+from typing import Self
 
 import numpy as np
 import pybullet as p
@@ -21,6 +23,8 @@ log = logging.getLogger(__name__)
 
 @dataclass(frozen=True)
 class StepResult:
+    """What one control period did."""
+
     pose: np.ndarray  # (3,) x [m], y [m], yaw [rad] after the step
     collided: bool  # the step ran into an obstacle (kinematic: the pose was not advanced)
 
@@ -38,9 +42,15 @@ class Simulation:
       clipped to the robot's limits, then a 2-D footprint collision test against every obstacle
       footprint (:class:`FootprintCollisionChecker`). A colliding step leaves the pose where it
       was and reports ``collided=True``.
-    * ``dynamic``: the ``husky/husky.urdf`` from pybullet_data on a ground plane, four wheels
-      under velocity control, ``physics_rate_hz / control_rate_hz`` physics steps per control
-      period; ``collided`` is any contact between the Husky and an obstacle during the period.
+    * ``dynamic``: the ``husky/husky.urdf`` from pybullet_data on a ground plane, its four
+      wheels under velocity control for the clipped (v, omega) (skid steer, see
+      ``DynamicParams.track_width_m``), ``physics_rate_hz / control_rate_hz`` physics steps per
+      control period; ``collided`` is any contact between the Husky and an obstacle during the
+      period, and the pose is wherever the physics left the robot.
+
+    Sensors: :meth:`scan` casts the 72 lidar beams and the semantic cameras' rays (see
+    :mod:`bcnav_pipeline.sim.sensors`) in one ``rayTestBatch``. ``seed`` seeds ``self.rng``,
+    the default generator of lidar noise.
     """
 
     def __init__(self, world: World, params: SimParams, seed: int | None = None) -> None:
@@ -63,8 +73,7 @@ class Simulation:
             build_ray_layout(params.lidar, params.semantic, robot), params.lidar.max_range_m
         )
         self._pose = (0.0, 0.0, 0.0)
-        log.debug("simulation of %s in client %d (%s)", world.name, self.client_id,
-                  params.motion_model)
+        log.debug("simulation of %s in client %d (%s)", world.name, self.client_id, params.motion_model)
 
     # -- pose -------------------------------------------------------------------------------
 
@@ -83,13 +92,13 @@ class Simulation:
 
     def step(self, v_mps: float, omega_radps: float) -> StepResult:
         """Advance one control period (1 / control_rate_hz) with commanded (v, omega)."""
-        if self._husky is not None:
-            collided = self._husky.step(float(v_mps), float(omega_radps), self._obstacle_ids)
-            self._pose = self._husky.pose()
-            return StepResult(np.array(self._pose), collided)
         robot = self.params.robot
         v = min(max(float(v_mps), -robot.max_reverse_speed_mps), robot.max_speed_mps)
         w = min(max(float(omega_radps), -robot.max_yaw_rate_radps), robot.max_yaw_rate_radps)
+        if self._husky is not None:
+            collided = self._husky.step(v, w, self._obstacle_ids)
+            self._pose = self._husky.pose()
+            return StepResult(np.array(self._pose), collided)
         x, y, yaw = self._pose
         dt = self.dt_s
         if abs(w) < 1e-9:
@@ -119,25 +128,22 @@ class Simulation:
     def _pybullet_collides(self, x: float, y: float, yaw: float) -> bool:
         cid, box = self.client_id, self._footprint_box
         half_h = self.params.robot.height_m / 2.0
-        p.resetBasePositionAndOrientation(box, [x, y, SHADOW_Z_M + half_h + 0.01],
-                                          yaw_quaternion(yaw), physicsClientId=cid)
+        p.resetBasePositionAndOrientation(
+            box, [x, y, SHADOW_Z_M + half_h + 0.01], yaw_quaternion(yaw), physicsClientId=cid
+        )
         try:
             lo, hi = p.getAABB(box, physicsClientId=cid)
             nearby = p.getOverlappingObjects(lo, hi, physicsClientId=cid) or ()
             for body, _link in nearby:
-                if body in self._solid_ids and p.getClosestPoints(
-                    box, body, 0.0, physicsClientId=cid
-                ):
+                if body in self._solid_ids and p.getClosestPoints(box, body, 0.0, physicsClientId=cid):
                     return True
             return False
         finally:
-            p.resetBasePositionAndOrientation(box, [0, 0, PARK_Z_M], [0, 0, 0, 1],
-                                              physicsClientId=cid)
+            p.resetBasePositionAndOrientation(box, [0, 0, PARK_Z_M], [0, 0, 0, 1], physicsClientId=cid)
 
     # -- sensing ----------------------------------------------------------------------------
 
-    def scan(self, lidar_noise_std_m: float | None = None,
-             rng: np.random.Generator | None = None) -> Scan:
+    def scan(self, lidar_noise_std_m: float | None = None, rng: np.random.Generator | None = None) -> Scan:
         """Lidar and semantic vector at the current pose, from one ``rayTestBatch`` call.
 
         ``lidar_noise_std_m`` defaults to ``params.lidar.noise_std_m``; Gaussian noise is added
@@ -146,10 +152,10 @@ class Simulation:
         """
         noise = self.params.lidar.noise_std_m if lidar_noise_std_m is None else lidar_noise_std_m
         starts, ends = self._caster.endpoints(*self._pose)
-        hits = p.rayTestBatch(starts, ends, collisionFilterMask=WORLD_GROUP,
-                              physicsClientId=self.client_id)
-        return self._caster.readout(hits, self.scene.is_target_lut, noise,
-                                    rng if rng is not None else self.rng)
+        hits = p.rayTestBatch(starts, ends, collisionFilterMask=WORLD_GROUP, physicsClientId=self.client_id)
+        return self._caster.readout(
+            hits, self.scene.is_target_lut, noise, rng if rng is not None else self.rng
+        )
 
     # -- lifetime ---------------------------------------------------------------------------
 
@@ -158,14 +164,13 @@ class Simulation:
             p.disconnect(physicsClientId=self.client_id)
             self._closed = True
 
-    def __enter__(self) -> "Simulation":
+    def __enter__(self) -> Self:
         return self
 
     def __exit__(self, *exc: object) -> None:
         self.close()
 
     def __del__(self) -> None:
-        try:
+        # At interpreter shutdown pybullet may already be gone; never raise from here.
+        with contextlib.suppress(Exception):
             self.close()
-        except Exception:  # interpreter shutdown: pybullet may already be gone
-            pass

@@ -62,7 +62,7 @@ def run(ctx: StageContext) -> None:
     with ctx.progress("evaluation jobs", total=len(jobs)) as bar:
         results = run_jobs(jobs, executor=ev.executor, workers=ev.workers,
                            ray_address=ev.ray_address, on_done=lambda _job: bar.advance())
-    fps = int(round(p.sim.control_rate_hz))
+    fps = round(p.sim.control_rate_hz)
     for suite in p.suites:
         rollouts = [r for job, rs in zip(jobs, results) if job.suite == suite for r in rs]
         table = trials_frame([r.record for r in rollouts])
@@ -70,7 +70,7 @@ def run(ctx: StageContext) -> None:
         write_dataset(ctx.output_path(_rollouts_path(suite)), f"bcnav/{suite}_eval_rollouts",
                       fps, ROLLOUT_FEATURES, [rollout_episode(r) for r in rollouts],
                       provenance={"stage": NAME, "suite": suite})
-        ctx.record(f"{suite}.trials", int(len(table)))
+        ctx.record(f"{suite}.trials", len(table))
         ctx.record(f"{suite}.success_rate", {
             m: float(g["success"].mean()) for m, g in table.groupby("method", sort=True)})
         ctx.record(f"{suite}.decision_steps", int(table["decision_steps"].sum()))

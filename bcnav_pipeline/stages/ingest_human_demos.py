@@ -15,7 +15,13 @@ from pathlib import Path
 from bcnav_pipeline.config import Params
 from bcnav_pipeline.data.features import raw_features
 from bcnav_pipeline.data.writer import write_dataset
-from bcnav_pipeline.demos.jobs import map_jobs, run_episode_job, run_script_job, script_jobs
+from bcnav_pipeline.demos.jobs import (
+    map_jobs,
+    release_cached,
+    run_episode_job,
+    run_script_job,
+    script_jobs,
+)
 from bcnav_pipeline.demos.layout import discover_recordings, read_recording
 from bcnav_pipeline.demos.pose_log import write_pose_log
 from bcnav_pipeline.demos.recording import Recording, RecordingError
@@ -84,15 +90,24 @@ def _relative(origin: str, root: Path) -> str:
 
 def run(ctx: StageContext) -> None:
     """Validate, resample and re-simulate human demonstrations (scripted or recorded)."""
+    try:
+        _run(ctx)
+    finally:
+        release_cached()
+
+
+def _run(ctx: StageContext) -> None:
     p = ctx.params
-    fps = int(round(p.sim.control_rate_hz))
+    fps = round(p.sim.control_rate_hz)
     features = raw_features(p.sim.lidar.num_beams)
-    for suite_name, suite in p.suites.items():
+    checked = {}
+    for suite_name, suite in p.suites.items():  # every recording is checked before any work
         recs = _scripted(ctx, suite_name) if p.ingest.source == "scripted" else _real(ctx, suite_name)
         try:
-            sorted_recs = sort_and_validate(recs, suite_name, suite, p)
+            checked[suite_name] = sort_and_validate(recs, suite_name, suite, p)
         except RecordingError as exc:
             raise StageInputError(str(exc)) from None
+    for suite_name, sorted_recs in checked.items():
         for kind, group in (("human", sorted_recs.human), ("eval", sorted_recs.eval)):
             name = "human_raw" if kind == "human" else "human_eval_raw"
             with ctx.progress(f"{suite_name}: {name}", total=len(group)) as bar:
@@ -115,8 +130,10 @@ STAGE = Stage(
     params=("suites", "sim", "nav", "ingest", "segment.displacement_m"),
     inputs=_inputs,
     outputs=_outputs,
-    code=("bcnav_pipeline.demos", "bcnav_pipeline.sim", "bcnav_pipeline.nav",
-          "bcnav_pipeline.worlds", "bcnav_pipeline.features", "bcnav_pipeline.data",
-          "bcnav_pipeline.transforms"),
+    code=(*(f"bcnav_pipeline.demos.{m}" for m in (
+        "recording", "validate", "resample", "pose_log", "rosbag_log", "layout", "scripted",
+        "ingest", "jobs", "suite")),
+        "bcnav_pipeline.sim", "bcnav_pipeline.nav", "bcnav_pipeline.worlds",
+        "bcnav_pipeline.features", "bcnav_pipeline.data", "bcnav_pipeline.transforms.segment"),
     run=run,
 )

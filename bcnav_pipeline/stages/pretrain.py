@@ -21,7 +21,18 @@ def run(ctx: StageContext) -> None:
 
 STAGE = Stage(
     name="pretrain",
-    params=("suites", "train", "features", "actions", "sim.lidar", "sim.robot"),
+    # train.workers and train.checkpoint_every_epochs do not change any result: not part of it
+    params=(
+        "suites",
+        "train.methods",
+        "train.seeds",
+        "train.pretrain",
+        "train.num_threads",
+        "features",
+        "actions",
+        "sim.lidar",
+        "sim.robot",
+    ),
     inputs=lambda p: phase_inputs(p, PHASE),
     outputs=lambda p: phase_outputs(p, PHASE),
     code=("bcnav_pipeline.policies", "bcnav_pipeline.training"),

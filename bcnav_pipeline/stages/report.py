@@ -57,7 +57,7 @@ def run(ctx: StageContext) -> None:
     figures_dir.mkdir(parents=True, exist_ok=True)
     for name, data in sorted(artifacts.figures.items()):
         (figures_dir / name).write_bytes(data)
-    ctx.record("trials", int(len(inputs.trials)))
+    ctx.record("trials", len(inputs.trials))
     ctx.record("html_bytes", len(artifacts.html.encode("utf-8")))
     ctx.record_seed("bootstrap", 0)
 

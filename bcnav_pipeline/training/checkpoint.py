@@ -98,9 +98,7 @@ def read_checkpoint_config(directory: Path) -> dict[str, Any]:
     return data
 
 
-def _check_shapes(
-    directory: Path, state: dict[str, torch.Tensor], policy: Policy, what: str
-) -> None:
+def _check_shapes(directory: Path, state: dict[str, torch.Tensor], policy: Policy, what: str) -> None:
     expected = policy.model.state_dict()
     missing = sorted(set(expected) - set(state))
     unexpected = sorted(set(state) - set(expected))

@@ -8,7 +8,8 @@ episode-level validation split and for stacking control frames).
 from __future__ import annotations
 
 import dataclasses
-from typing import Any, Iterable, Mapping
+from collections.abc import Iterable, Mapping
+from typing import Any
 
 import numpy as np
 import torch
@@ -31,7 +32,7 @@ class FrameTable:
     def __len__(self) -> int:
         return int(self.episode_ids.shape[0])
 
-    def select(self, rows: torch.Tensor) -> "FrameTable":
+    def select(self, rows: torch.Tensor) -> FrameTable:
         return FrameTable({k: v[rows] for k, v in self.columns.items()}, self.episode_ids[rows])
 
 
@@ -48,9 +49,7 @@ def table_from_frames(episodes_frames: Iterable[Mapping[str, Any]]) -> FrameTabl
         if keys is None:
             keys = set(frames)
         elif set(frames) != keys:
-            raise TrainingDataError(
-                f"episode {index} has keys {sorted(frames)}, expected {sorted(keys)}"
-            )
+            raise TrainingDataError(f"episode {index} has keys {sorted(frames)}, expected {sorted(keys)}")
         lengths = {k: len(v) for k, v in frames.items()}
         if len(set(lengths.values())) > 1:
             raise TrainingDataError(f"episode {index}: keys have different lengths {lengths}")
@@ -65,9 +64,7 @@ def table_from_frames(episodes_frames: Iterable[Mapping[str, Any]]) -> FrameTabl
     return FrameTable({k: torch.cat(v) for k, v in chunks.items()}, torch.cat(ids))
 
 
-def stack_within_episodes(
-    values: torch.Tensor, episode_ids: torch.Tensor, stack_size: int
-) -> torch.Tensor:
+def stack_within_episodes(values: torch.Tensor, episode_ids: torch.Tensor, stack_size: int) -> torch.Tensor:
     """``(N, ...)`` -> ``(N, stack_size, ...)``: row ``i`` holds frames ``i, i-1, ...`` of its
     episode, zeros before the episode's first frame (the paper's zero-initialised stack).
 
@@ -103,7 +100,7 @@ def split_by_episode(
     """
     rows = torch.arange(len(episode_ids))
     unique = torch.unique(episode_ids)
-    held = int(round(validation_fraction * len(unique)))
+    held = round(validation_fraction * len(unique))
     held = min(held, len(unique) - 1)
     if held <= 0:
         return rows, rows[:0]

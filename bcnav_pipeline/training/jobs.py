@@ -9,12 +9,13 @@ as one process with two threads.
 
 from __future__ import annotations
 
-import concurrent.futures as futures
 import dataclasses
 import logging
 import multiprocessing
+from collections.abc import Callable
+from concurrent import futures
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any
 
 import torch
 
@@ -82,8 +83,15 @@ def load_table(data_root: Path, method: str) -> FrameTable:
         raise TrainingDataError(f"{data_root}: {exc}") from exc
 
 
-def run_job(job: TrainJob, table: FrameTable | None = None) -> dict[str, Any]:
-    """Run ``job`` (reading its data unless ``table`` is given); returns its summary."""
+def run_job(
+    job: TrainJob,
+    table: FrameTable | None = None,
+    ticks: Any | None = None,
+) -> dict[str, Any]:
+    """Run ``job`` (reading its data unless ``table`` is given); returns its summary.
+
+    ``ticks``: a queue that receives one ``1`` per finished epoch (progress across processes).
+    """
     torch.set_num_threads(job.num_threads)
     if table is None:
         table = load_table(job.data_root, job.method)
@@ -99,6 +107,7 @@ def run_job(job: TrainJob, table: FrameTable | None = None) -> dict[str, Any]:
         init_checkpoint=job.init_checkpoint,
         validation_fraction=job.validation_fraction,
         checkpoint_every=job.checkpoint_every,
+        on_epoch=(lambda record: ticks.put(1)) if ticks is not None else None,
     )
     return {"suite": job.suite, "method": job.method, "seed": job.seed, **summary(result)}
 
@@ -107,30 +116,63 @@ def run_jobs(
     jobs: list[TrainJob],
     workers: int = 1,
     on_done: Callable[[TrainJob, dict[str, Any]], None] | None = None,
+    on_epoch: Callable[[int], None] | None = None,
+    tables: dict[Path, FrameTable] | None = None,
 ) -> list[dict[str, Any]]:
     """Run ``jobs`` (``workers`` processes; 1 runs them here, in order); summaries in job order.
 
     Jobs of the same phase are independent, so the order of execution does not change any
-    result: every job seeds itself.
+    result: every job seeds itself. ``on_epoch(n)`` reports ``n`` finished epochs (for a
+    progress bar); ``tables`` maps a job's ``data_root`` to an in-memory table (no reading).
     """
+    tables = tables or {}
     results: list[dict[str, Any] | None] = [None] * len(jobs)
     if workers <= 1 or len(jobs) <= 1:
+        ticks = _CallbackQueue(on_epoch) if on_epoch else None
         for index, job in enumerate(jobs):
-            results[index] = run_job(job)
+            results[index] = run_job(job, tables.get(Path(job.data_root)), ticks)
             if on_done:
                 on_done(job, results[index])  # type: ignore[arg-type]
         return results  # type: ignore[return-value]
     context = multiprocessing.get_context("spawn")
     # Longest jobs first (control-rate jobs take the most steps), for a balanced pool.
     order = sorted(range(len(jobs)), key=lambda i: get_method(jobs[i].method).data_rate != "control")
-    with futures.ProcessPoolExecutor(max_workers=workers, mp_context=context) as pool:
-        pending = {pool.submit(run_job, jobs[i]): i for i in order}
-        for done in futures.as_completed(pending):
-            index = pending[done]
-            results[index] = done.result()
-            if on_done:
-                on_done(jobs[index], results[index])  # type: ignore[arg-type]
+    with (
+        context.Manager() as manager,
+        futures.ProcessPoolExecutor(max_workers=workers, mp_context=context) as pool,
+    ):
+        queue = manager.Queue()
+        pending = {
+            pool.submit(run_job, jobs[i], tables.get(Path(jobs[i].data_root)), queue): i for i in order
+        }
+        while pending:
+            done, _ = futures.wait(pending, timeout=0.5, return_when=futures.FIRST_COMPLETED)
+            _drain(queue, on_epoch)
+            for finished in done:
+                index = pending.pop(finished)
+                results[index] = finished.result()
+                if on_done:
+                    on_done(jobs[index], results[index])  # type: ignore[arg-type]
+        _drain(queue, on_epoch)
     return results  # type: ignore[return-value]
+
+
+class _CallbackQueue:
+    """A stand-in for a queue in the single-process case: ``put`` calls the callback."""
+
+    def __init__(self, callback: Callable[[int], None]) -> None:
+        self.callback = callback
+
+    def put(self, amount: int) -> None:
+        self.callback(amount)
+
+
+def _drain(queue: Any, on_epoch: Callable[[int], None] | None) -> None:
+    count = 0
+    while not queue.empty():
+        count += queue.get_nowait()
+    if count and on_epoch:
+        on_epoch(count)
 
 
 def phase_settings(phase: Any, method: str, seed: int) -> LoopSettings:

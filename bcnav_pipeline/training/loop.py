@@ -18,7 +18,8 @@ import contextlib
 import dataclasses
 import logging
 import time
-from typing import Callable, Iterable, Iterator, Protocol, Sequence
+from collections.abc import Callable, Iterable, Iterator, Sequence
+from typing import Protocol
 
 import torch
 from torch import nn
@@ -126,21 +127,89 @@ def epoch_batches(
     return batches, ys
 
 
+class FusedAdamStep:
+    """``optimizer.step()`` of a fused CPU Adam without its per-call Python bookkeeping.
+
+    Calls ``torch._fused_adam_`` on the optimizer's own state tensors (created as
+    ``torch.optim.Adam`` creates them), so ``optimizer.state_dict()`` stays valid for checkpoints
+    and resuming, and the update is the one ``Adam(fused=True).step()`` makes. Falls back to
+    ``optimizer.step()`` for any other optimizer or option.
+    """
+
+    def __init__(self, optimizer: torch.optim.Optimizer) -> None:
+        self.optimizer = optimizer
+        groups = optimizer.param_groups
+        group = groups[0]
+        self.lean = (
+            isinstance(optimizer, torch.optim.Adam)
+            and len(groups) == 1
+            and bool(group.get("fused"))
+            and not group["amsgrad"]
+            and not group["maximize"]
+            and not group.get("decoupled_weight_decay", False)
+            and not isinstance(group["lr"], torch.Tensor)
+            and hasattr(torch, "_fused_adam_")
+        )
+        self.params: list[torch.Tensor] = list(group["params"])
+        if not self.lean:
+            return
+        for param in self.params:
+            state = optimizer.state[param]
+            if not state:
+                state["step"] = torch.zeros((), dtype=torch.float32)
+                state["exp_avg"] = torch.zeros_like(param, memory_format=torch.preserve_format)
+                state["exp_avg_sq"] = torch.zeros_like(param, memory_format=torch.preserve_format)
+        self.steps = [optimizer.state[p]["step"] for p in self.params]
+        self.exp_avgs = [optimizer.state[p]["exp_avg"] for p in self.params]
+        self.exp_avg_sqs = [optimizer.state[p]["exp_avg_sq"] for p in self.params]
+        self.beta1, self.beta2 = (float(b) for b in group["betas"])
+        self.hyper = {k: group[k] for k in ("lr", "weight_decay", "eps")}
+
+    def zero_grad(self) -> None:
+        for param in self.params:
+            param.grad = None
+
+    def step(self) -> None:
+        if not self.lean:
+            self.optimizer.step()
+            return
+        grads = [p.grad for p in self.params]
+        torch._foreach_add_(self.steps, 1)
+        torch._fused_adam_(
+            self.params,
+            grads,
+            self.exp_avgs,
+            self.exp_avg_sqs,
+            [],
+            self.steps,
+            amsgrad=False,
+            beta1=self.beta1,
+            beta2=self.beta2,
+            maximize=False,
+            grad_scale=None,
+            found_inf=None,
+            **self.hyper,
+        )
+
+
 def _run_steps(
     policy: TrainablePolicy, optimizer: torch.optim.Optimizer, batches: list[Batch]
 ) -> tuple[torch.Tensor, torch.Tensor]:
     """One optimizer step per batch; returns (per-step losses * batch size, all outputs)."""
     losses: list[torch.Tensor] = []
     outputs: list[torch.Tensor] = []
+    stepper = FusedAdamStep(optimizer)
+    with torch.no_grad():
+        sizes = torch.tensor([float(len(yb)) for _, yb in batches])
     for xb, yb in batches:
         output = policy(*xb)
         loss = policy.loss(output, yb)
-        optimizer.zero_grad(set_to_none=True)
+        stepper.zero_grad()
         loss.backward()
-        optimizer.step()
-        losses.append(loss.detach() * len(yb))
+        stepper.step()
+        losses.append(loss.detach())
         outputs.append(output.detach())
-    return torch.stack(losses), torch.cat(outputs)
+    return torch.stack(losses) * sizes, torch.cat(outputs)
 
 
 @torch.no_grad()
@@ -199,9 +268,7 @@ def fit(
             weighted_losses, outputs = _run_steps(policy, optimizer, batches)
             samples = len(ordered_targets)
             train_metrics = (
-                {k: float(v) for k, v in metrics(outputs, ordered_targets).items()}
-                if metrics
-                else {}
+                {k: float(v) for k, v in metrics(outputs, ordered_targets).items()} if metrics else {}
             )
             val_loss, val_metrics = None, {}
             if validation is not None and len(validation[1]):

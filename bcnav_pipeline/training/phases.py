@@ -7,8 +7,9 @@ inputs and outputs really live is decided by the caller's ``resolve_input`` / ``
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any
 
 from bcnav_pipeline.policies import get_method
 from bcnav_pipeline.policies.registry import _resolve

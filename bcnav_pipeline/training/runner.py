@@ -12,8 +12,8 @@ import dataclasses
 import io
 import json
 import logging
+from collections.abc import Callable
 from pathlib import Path
-from typing import Callable
 
 import torch
 
@@ -118,9 +118,7 @@ def train_method(
         config = init.config
     config = config if config is not None else default_config(method)
     table = prepare_table(method, config, table)
-    train_rows, val_rows = split_by_episode(
-        table.episode_ids, validation_fraction, settings.seed
-    )
+    train_rows, val_rows = split_by_episode(table.episode_ids, validation_fraction, settings.seed)
     train_table = table.select(train_rows)
     stats = init.stats if init is not None else compute_stats(method, config, train_table.columns)
 
@@ -159,9 +157,7 @@ def train_method(
         last = record.epoch == settings.epochs
         if last or record.epoch % checkpoint_every == 0:
             write_log(out_dir / LOG_FILE, rows)
-            save_checkpoint(
-                out_dir, policy, epochs_done=record.epoch, optimizer=opt, extra=extra
-            )
+            save_checkpoint(out_dir, policy, epochs_done=record.epoch, optimizer=opt, extra=extra)
         if on_epoch is not None:
             on_epoch(record)
 

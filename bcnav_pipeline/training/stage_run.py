@@ -6,8 +6,8 @@ import time
 from typing import Any
 
 from bcnav_pipeline.policies.processor_base import ProcessorError
-from bcnav_pipeline.training.data import TrainingDataError
 from bcnav_pipeline.training.checkpoint import CheckpointError
+from bcnav_pipeline.training.data import TrainingDataError
 from bcnav_pipeline.training.jobs import TrainJob, run_jobs
 from bcnav_pipeline.training.phases import plan_jobs
 
@@ -23,14 +23,14 @@ def run_phase(ctx: Any, phase: str) -> None:
     workers = max(1, min(params.train.workers, ctx.workers, len(jobs)))
     started = time.perf_counter()
     summaries: list[dict[str, Any]] = []
-    with ctx.progress(f"{phase} runs", total=len(jobs)) as bar:
+    total_epochs = sum(job.settings.epochs for job in jobs)
+    with ctx.progress(f"{phase}: epochs of {len(jobs)} runs", total=total_epochs) as bar:
 
         def done(job: TrainJob, summary: dict[str, Any]) -> None:
             summaries.append(summary)
-            bar.advance()
 
         try:
-            run_jobs(jobs, workers=workers, on_done=done)
+            run_jobs(jobs, workers=workers, on_done=done, on_epoch=bar.advance)
         except (TrainingDataError, CheckpointError, ProcessorError) as exc:
             raise StageInputError(f"{phase}: {exc}") from exc
     ctx.record("workers", workers)

@@ -52,9 +52,13 @@ def _draw_obstacles(ax: Axes, world: World) -> list[Patch]:
     for obstacle in world.obstacles:
         colour = label_colour(obstacle.label, labels)
         is_target = obstacle.label in targets
-        style = dict(facecolor=colour, edgecolor="black" if is_target else colour,
-                     linewidth=1.6 if is_target else 0.5, hatch="//" if is_target else None,
-                     zorder=2)
+        style = {
+            "facecolor": colour,
+            "edgecolor": "black" if is_target else colour,
+            "linewidth": 1.6 if is_target else 0.5,
+            "hatch": "//" if is_target else None,
+            "zorder": 2,
+        }
         if obstacle.shape == "cylinder":
             assert obstacle.radius_m is not None
             # Thin posts are drawn at least 0.25 m wide so they stay visible on large maps.
@@ -66,23 +70,36 @@ def _draw_obstacles(ax: Axes, world: World) -> list[Patch]:
     handles = []
     for label in labels:
         is_target = label in targets
-        handles.append(Patch(
-            facecolor=label_colour(label, labels), edgecolor="black" if is_target else "none",
-            hatch="//" if is_target else None,
-            label=f"{label.replace('_', ' ')}{' (avoidance target)' if is_target else ''}",
-        ))
+        handles.append(
+            Patch(
+                facecolor=label_colour(label, labels),
+                edgecolor="black" if is_target else "none",
+                hatch="//" if is_target else None,
+                label=f"{label.replace('_', ' ')}{' (avoidance target)' if is_target else ''}",
+            )
+        )
     return handles
 
 
 def _draw_spawn_regions(ax: Axes, world: World) -> list[Patch]:
     for region in world.spawn_regions:
         (x0, y0), (x1, y1) = region.min_xy_m, region.max_xy_m
-        ax.add_patch(Rectangle((x0, y0), x1 - x0, y1 - y0, facecolor="#8fd19e", alpha=0.25,
-                               edgecolor="#3a9d5d", linestyle="--", linewidth=0.8, zorder=1))
+        ax.add_patch(
+            Rectangle(
+                (x0, y0),
+                x1 - x0,
+                y1 - y0,
+                facecolor="#8fd19e",
+                alpha=0.25,
+                edgecolor="#3a9d5d",
+                linestyle="--",
+                linewidth=0.8,
+                zorder=1,
+            )
+        )
     if not world.spawn_regions:
         return []
-    return [Patch(facecolor="#8fd19e", alpha=0.4, edgecolor="#3a9d5d", linestyle="--",
-                  label="spawn region")]
+    return [Patch(facecolor="#8fd19e", alpha=0.4, edgecolor="#3a9d5d", linestyle="--", label="spawn region")]
 
 
 def _draw_tasks(ax: Axes, world: World, scale_m: float) -> list[Line2D]:
@@ -92,27 +109,74 @@ def _draw_tasks(ax: Axes, world: World, scale_m: float) -> list[Line2D]:
         if task.kind not in kinds_seen:
             kinds_seen.append(task.kind)
         (sx, sy), (gx, gy) = task.start_xy_m, task.goal_xy_m
-        ax.add_patch(FancyArrowPatch((sx, sy), (gx, gy), arrowstyle="-|>", mutation_scale=14,
-                                     color=colour, linewidth=1.6, linestyle=(0, (4, 2)),
-                                     shrinkA=0, shrinkB=2, zorder=4))
+        ax.add_patch(
+            FancyArrowPatch(
+                (sx, sy),
+                (gx, gy),
+                arrowstyle="-|>",
+                mutation_scale=14,
+                color=colour,
+                linewidth=1.6,
+                linestyle=(0, (4, 2)),
+                shrinkA=0,
+                shrinkB=2,
+                zorder=4,
+            )
+        )
         ax.plot([sx], [sy], marker="o", markersize=6, color=colour, zorder=5)
-        ax.plot([gx], [gy], marker="*", markersize=12, color=colour, markeredgecolor="white",
-                markeredgewidth=0.6, zorder=5)
+        ax.plot(
+            [gx],
+            [gy],
+            marker="*",
+            markersize=12,
+            color=colour,
+            markeredgecolor="white",
+            markeredgewidth=0.6,
+            zorder=5,
+        )
         heading = 0.6 * scale_m
-        ax.plot([sx, sx + heading * math.cos(task.start_yaw_rad)],
-                [sy, sy + heading * math.sin(task.start_yaw_rad)], color=colour, linewidth=2.5,
-                zorder=5, solid_capstyle="round")
-        ax.annotate(task_id, (sx, sy), xytext=(4, 4), textcoords="offset points", fontsize=8,
-                    color=colour, fontweight="bold", zorder=6,
-                    bbox=dict(boxstyle="round,pad=0.15", facecolor="white", edgecolor=colour,
-                              linewidth=0.6, alpha=0.85))
+        ax.plot(
+            [sx, sx + heading * math.cos(task.start_yaw_rad)],
+            [sy, sy + heading * math.sin(task.start_yaw_rad)],
+            color=colour,
+            linewidth=2.5,
+            zorder=5,
+            solid_capstyle="round",
+        )
+        ax.annotate(
+            task_id,
+            (sx, sy),
+            xytext=(4, 4),
+            textcoords="offset points",
+            fontsize=8,
+            color=colour,
+            fontweight="bold",
+            zorder=6,
+            bbox={
+                "boxstyle": "round,pad=0.15",
+                "facecolor": "white",
+                "edgecolor": colour,
+                "linewidth": 0.6,
+                "alpha": 0.85,
+            },
+        )
     names = {"human": "human-demonstration task", "eval": "evaluation task"}
-    return [Line2D([], [], color=TASK_COLOURS.get(k, "#444444"), linestyle=(0, (4, 2)),
-                   marker="o", label=f"{names.get(k, k)} (start -> goal *)") for k in kinds_seen]
+    return [
+        Line2D(
+            [],
+            [],
+            color=TASK_COLOURS.get(k, "#444444"),
+            linestyle=(0, (4, 2)),
+            marker="o",
+            label=f"{names.get(k, k)} (start -> goal *)",
+        )
+        for k in kinds_seen
+    ]
 
 
-def _draw_trajectories(ax: Axes, trajectories: Trajectories,
-                       colours: Mapping[str, str] | None) -> list[Line2D]:
+def _draw_trajectories(
+    ax: Axes, trajectories: Trajectories, colours: Mapping[str, str] | None
+) -> list[Line2D]:
     groups = trajectories if isinstance(trajectories, Mapping) else {"trajectory": trajectories}
     handles = []
     for index, (name, paths) in enumerate(groups.items()):
@@ -121,8 +185,7 @@ def _draw_trajectories(ax: Axes, trajectories: Trajectories,
             xy = np.asarray(path, dtype=float)[:, :2]
             ax.plot(xy[:, 0], xy[:, 1], color=colour, linewidth=1.2, alpha=0.8, zorder=3)
         if len(paths):
-            handles.append(Line2D([], [], color=colour, linewidth=1.5,
-                                  label=f"{name} ({len(paths)})"))
+            handles.append(Line2D([], [], color=colour, linewidth=1.5, label=f"{name} ({len(paths)})"))
     return handles
 
 
@@ -169,6 +232,12 @@ def render_world_map(
     ax.set_axisbelow(True)
     ax.set_title(title if title is not None else f"{world.name} ({width:g} x {depth:g} m)")
     if legend:
-        ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8,
-                  frameon=False, borderaxespad=0.0)
+        ax.legend(
+            handles=handles,
+            loc="upper left",
+            bbox_to_anchor=(1.01, 1.0),
+            fontsize=8,
+            frameon=False,
+            borderaxespad=0.0,
+        )
     return fig  # type: ignore[return-value]

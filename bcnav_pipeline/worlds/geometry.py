@@ -18,8 +18,9 @@ import numpy as np
 from bcnav_pipeline.worlds.model import Obstacle, World
 
 
-def box_corners_xy(center_xy: tuple[float, float], size_xy: tuple[float, float], yaw_rad: float
-                   ) -> np.ndarray:
+def box_corners_xy(
+    center_xy: tuple[float, float], size_xy: tuple[float, float], yaw_rad: float
+) -> np.ndarray:
     """Corners (4, 2) of a rotated rectangle, counter-clockwise."""
     hx, hy = size_xy[0] / 2.0, size_xy[1] / 2.0
     local = np.array([[hx, hy], [-hx, hy], [-hx, -hy], [hx, -hy]])
@@ -57,8 +58,7 @@ def distance_to_obstacle_m(points_xy: np.ndarray, obstacle: Obstacle) -> np.ndar
     return np.hypot(ex, ey)
 
 
-def distance_to_obstacles_m(points_xy: np.ndarray, obstacles: tuple[Obstacle, ...]
-                            ) -> np.ndarray:
+def distance_to_obstacles_m(points_xy: np.ndarray, obstacles: tuple[Obstacle, ...]) -> np.ndarray:
     """Distance (N,) from each point to the nearest obstacle footprint (inf if none)."""
     pts = np.atleast_2d(np.asarray(points_xy, dtype=np.float64))
     out = np.full(len(pts), np.inf)
@@ -68,7 +68,7 @@ def distance_to_obstacles_m(points_xy: np.ndarray, obstacles: tuple[Obstacle, ..
 
 
 def _segment_points(a: np.ndarray, b: np.ndarray, step_m: float) -> np.ndarray:
-    n = max(2, int(math.ceil(float(np.linalg.norm(b - a)) / step_m)) + 1)
+    n = max(2, math.ceil(float(np.linalg.norm(b - a)) / step_m) + 1)
     t = np.linspace(0.0, 1.0, n)[:, None]
     return a + t * (b - a)
 
@@ -78,17 +78,12 @@ def _outline_points(obstacle: Obstacle, step_m: float) -> np.ndarray:
         assert obstacle.radius_m is not None
         n = max(8, int(2 * math.pi * obstacle.radius_m / step_m))
         a = np.linspace(0, 2 * math.pi, n, endpoint=False)
-        return np.asarray(obstacle.center_xy_m) + obstacle.radius_m * np.stack(
-            [np.cos(a), np.sin(a)], axis=1
-        )
+        return np.asarray(obstacle.center_xy_m) + obstacle.radius_m * np.stack([np.cos(a), np.sin(a)], axis=1)
     corners = obstacle_corners_xy(obstacle)
-    return np.concatenate(
-        [_segment_points(corners[i], corners[(i + 1) % 4], step_m) for i in range(4)]
-    )
+    return np.concatenate([_segment_points(corners[i], corners[(i + 1) % 4], step_m) for i in range(4)])
 
 
-def closest_points_xy(a: Obstacle, b: Obstacle, step_m: float = 0.02
-                      ) -> tuple[float, np.ndarray, np.ndarray]:
+def closest_points_xy(a: Obstacle, b: Obstacle, step_m: float = 0.02) -> tuple[float, np.ndarray, np.ndarray]:
     """Approximate footprint-to-footprint gap [m] (0 when touching or overlapping) and the two
     outline points realising it, accurate to about ``step_m`` (outline sampling)."""
     pa, pb = _outline_points(a, step_m), _outline_points(b, step_m)
@@ -169,8 +164,9 @@ class FootprintCollisionChecker:
         self._empty: list[int] = []
 
     @classmethod
-    def for_world(cls, world: World, length_m: float, width_m: float, padding_m: float = 0.0
-                  ) -> "FootprintCollisionChecker":
+    def for_world(
+        cls, world: World, length_m: float, width_m: float, padding_m: float = 0.0
+    ) -> FootprintCollisionChecker:
         return cls(world.obstacles, length_m, width_m, padding_m)
 
     def candidates(self, x_m: float, y_m: float) -> list[int]:
@@ -195,8 +191,8 @@ class FootprintCollisionChecker:
             if isinstance(shape, _Circle):
                 lx = dx * c1 + dy * s1
                 ly = -dx * s1 + dy * c1
-                qx = a if lx > a else (-a if lx < -a else lx)
-                qy = b if ly > b else (-b if ly < -b else ly)
+                qx = a if lx > a else (max(lx, -a))
+                qy = b if ly > b else (max(ly, -b))
                 if (lx - qx) ** 2 + (ly - qy) ** 2 <= shape.r * shape.r:
                     return index
                 continue
@@ -213,3 +209,15 @@ class FootprintCollisionChecker:
                 continue
             return index
         return -1
+
+
+def sample_spawn_points(world: World, rng: np.random.Generator, n: int = 1) -> np.ndarray:
+    """``n`` points (n, 2) drawn uniformly from the union of the world's spawn regions
+    (a region is picked with probability proportional to its area)."""
+    if not world.spawn_regions:
+        raise ValueError(f"world {world.name!r} has no spawn regions")
+    lo = np.array([r.min_xy_m for r in world.spawn_regions])
+    hi = np.array([r.max_xy_m for r in world.spawn_regions])
+    area = np.prod(hi - lo, axis=1)
+    which = rng.choice(len(area), size=n, p=area / area.sum())
+    return lo[which] + rng.uniform(size=(n, 2)) * (hi[which] - lo[which])

@@ -50,14 +50,12 @@ class BCConfig(PolicyConfig):
         if self.kernel_size < 1 or self.kernel_size % 2 == 0:
             raise ValueError(f"kernel_size must be odd and >= 1, got {self.kernel_size}")
         if self.num_segments % self.pool_size:
-            raise ValueError(
-                f"pool_size {self.pool_size} must divide num_segments {self.num_segments}"
-            )
+            raise ValueError(f"pool_size {self.pool_size} must divide num_segments {self.num_segments}")
         if not 0.0 <= self.dropout < 1.0:
             raise ValueError(f"dropout must be in [0, 1), got {self.dropout}")
 
     @classmethod
-    def from_params(cls, params: "Params") -> "BCConfig":
+    def from_params(cls, params: Params) -> BCConfig:
         return cls(
             stack_size=params.features.stack_size,
             num_segments=params.sim.lidar.num_beams,

@@ -58,9 +58,7 @@ class BCModel(nn.Module):
         bearing: torch.Tensor,
         distance: torch.Tensor,
     ) -> torch.Tensor:
-        features = torch.cat(
-            (self.branches(lidar, semantic), bearing.flatten(1), distance.flatten(1)), dim=1
-        )
+        features = torch.cat((self.branches(lidar, semantic), bearing.flatten(1), distance.flatten(1)), dim=1)
         return self.head(features)
 
     @staticmethod

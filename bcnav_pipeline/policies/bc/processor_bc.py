@@ -32,6 +32,7 @@ from bcnav_pipeline.policies.processor_base import (
 
 class BCProcessor(Processor):
     config: BCConfig
+    input_keys = (OBS_LIDAR_STACK, OBS_SEMANTIC_STACK, OBS_BEARING_STACK, OBS_DISTANCE_STACK)
 
     @classmethod
     def compute_stats(cls, config: BCConfig, columns: Columns) -> Stats:
@@ -47,9 +48,7 @@ class BCProcessor(Processor):
         lidar = standardise(require(columns, OBS_LIDAR_STACK, (m, n)), self.stats[OBS_LIDAR_STACK])
         semantic = require(columns, OBS_SEMANTIC_STACK, (m, n)).to(torch.float32)
         bearing = require(columns, OBS_BEARING_STACK, (m, c.bearing_bins)).to(torch.float32)
-        distance = standardise(
-            require(columns, OBS_DISTANCE_STACK, (m,)), self.stats[OBS_DISTANCE_STACK]
-        )
+        distance = standardise(require(columns, OBS_DISTANCE_STACK, (m,)), self.stats[OBS_DISTANCE_STACK])
         return lidar, semantic, bearing, distance
 
     def targets(self, columns: Columns) -> torch.Tensor:

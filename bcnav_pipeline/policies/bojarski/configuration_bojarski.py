@@ -73,7 +73,7 @@ class BojarskiConfig(PolicyConfig):
         return length
 
     @classmethod
-    def from_params(cls, params: "Params") -> "BojarskiConfig":
+    def from_params(cls, params: Params) -> BojarskiConfig:
         robot = params.sim.robot
         return cls(
             stack_size=params.features.stack_size,

@@ -29,6 +29,8 @@ from bcnav_pipeline.policies.processor_base import (
 
 class BojarskiProcessor(Processor):
     config: BojarskiConfig
+    #: stacks of consecutive control frames (row 0 current, 1 previous, zeros before the start)
+    input_keys = (OBS_LIDAR_STACK, OBS_SEMANTIC_STACK)
 
     def __init__(self, config: BojarskiConfig, stats: Stats) -> None:
         super().__init__(config, stats)

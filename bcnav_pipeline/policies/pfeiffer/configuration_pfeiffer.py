@@ -47,7 +47,7 @@ class PfeifferConfig(PolicyConfig):
             raise ValueError("speed and yaw-rate limits must span a non-empty range")
 
     @classmethod
-    def from_params(cls, params: "Params") -> "PfeifferConfig":
+    def from_params(cls, params: Params) -> PfeifferConfig:
         robot = params.sim.robot
         return cls(
             num_beams=params.sim.lidar.num_beams,

@@ -40,6 +40,7 @@ def sector_minima(lidar_m: torch.Tensor, num_sectors: int) -> torch.Tensor:
 
 class PfeifferProcessor(Processor):
     config: PfeifferConfig
+    input_keys = (OBS_LIDAR, OBS_GOAL)
 
     def __init__(self, config: PfeifferConfig, stats: Stats) -> None:
         super().__init__(config, stats)

@@ -7,6 +7,7 @@ builder) and a robot-sized box moved to the simulated pose after every step.
 
 from __future__ import annotations
 
+import logging
 import math
 from collections.abc import Mapping
 from typing import Any
@@ -15,6 +16,8 @@ import numpy as np
 
 from bcnav_pipeline.config import RobotParams
 from bcnav_pipeline.worlds.model import World
+
+logger = logging.getLogger(__name__)
 
 HELP_TEXT = "w/up forward  a,d/left,right turn  space stop  +/- speed  q/Esc finish"
 
@@ -58,5 +61,5 @@ class PybulletViewer:
     def close(self) -> None:
         try:
             self._p.disconnect(physicsClientId=self.client)
-        except Exception:  # noqa: BLE001 - the window may already be gone
-            pass
+        except Exception as exc:  # noqa: BLE001 - the window may already be gone
+            logger.debug("closing the pybullet GUI: %s", exc)

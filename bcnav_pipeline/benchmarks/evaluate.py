@@ -1,0 +1,158 @@
+"""Evaluation benchmark: rollout throughput per process, 1 vs 2 processes, and the projected
+wall time of the paper-scale ``evaluate`` stage.
+
+Usage::
+
+    python -m bcnav_pipeline.benchmarks.evaluate                      # everything
+    python -m bcnav_pipeline.benchmarks.evaluate --only rate --trials 6
+    python -m bcnav_pipeline.benchmarks.evaluate --checkpoints stages/finetune/simple
+
+* ``rate``: ``bc`` with the full stack (scan, feature stack, model, waypoint, DWA local
+  planner, simulator) on the first eval task of every built-in world: decision steps per
+  second and control ticks per second in one process. Target: >= 1,000 decision steps/s.
+* ``scale``: the same jobs through :func:`run_jobs` with 1 and 2 worker processes; speed-up
+  (target >= 1.8x).
+* ``paper``: mean wall time per trial of every method on a sample of trials, projected to the
+  default params (2 suites x 6 tasks x 50 trials x 7 methods, one seed) over 2 workers
+  (target < 5 min).
+
+Checkpoints: ``--checkpoints DIR`` holding ``<method>/seed-0`` folders (e.g. a finetune
+stage's suite folder); by default untrained checkpoints are made in a temporary folder, so
+the figures measure cost, not skill (a trained policy that reaches the goal sooner is
+cheaper per trial).
+"""
+
+from __future__ import annotations
+
+import argparse
+import tempfile
+import time
+from pathlib import Path
+
+SECTIONS = ("rate", "scale", "paper")
+
+
+def _untrained_checkpoints(folder: Path) -> Path:
+    """``folder/<method>/seed-0`` for bc, bojarski, pfeiffer, bc_human_only (untrained)."""
+    import numpy as np
+    import torch
+
+    from bcnav_pipeline.policies import compute_stats, default_config, get_method, make_policy
+    from bcnav_pipeline.training.checkpoint import save_checkpoint
+    from bcnav_pipeline.training.data import table_from_frames
+    from bcnav_pipeline.training.runner import prepare_table
+    from bcnav_pipeline.training.synthetic import control_episodes, decision_episodes
+
+    for method in ("bc", "bojarski", "pfeiffer", "bc_human_only"):
+        config = default_config(method)
+        frames = decision_episodes(2, 8) if get_method(method).data_rate == "decision" \
+            else control_episodes(2, 16)
+        table = prepare_table(method, config, table_from_frames(frames))
+        torch.manual_seed(0)
+        np.random.seed(0)
+        save_checkpoint(folder / method / "seed-0",
+                        make_policy(method, config, compute_stats(method, config, table.columns)))
+    return folder
+
+
+def _jobs(params, checkpoints: Path, methods: list[str], trials: int, worlds: list[str]):
+    from bcnav_pipeline.evaluation.jobs import CHECKPOINT_OF, EvalJob
+    from bcnav_pipeline.worlds import load_world
+
+    data = params.model_dump(mode="json")
+    jobs = []
+    for name in worlds:
+        task_id = min(load_world(name).tasks_of_kind("eval"))
+        for method in methods:
+            source = CHECKPOINT_OF[method]
+            ckpt = None if source is None else str(checkpoints / source[1] / "seed-0")
+            jobs.append(EvalJob(suite="bench", world_role="train", world=name, task_id=task_id,
+                                method=method, seed=0, trials=tuple(range(trials)),
+                                checkpoint=ckpt, reference_xy=None, params=data))
+    return jobs
+
+
+def _totals(results) -> tuple[int, int, int]:
+    rollouts = [r for rs in results for r in rs]
+    return (len(rollouts), sum(r.record.decision_steps for r in rollouts),
+            sum(len(r.commands) for r in rollouts))
+
+
+def bench_rate(params, checkpoints: Path, trials: int, worlds: list[str]) -> None:
+    from bcnav_pipeline.evaluation.jobs import run_job
+
+    jobs = _jobs(params, checkpoints, ["bc"], trials, worlds)
+    run_job(jobs[0])  # warm the world/policy caches of this process
+    t = time.perf_counter()
+    results = [run_job(j) for j in jobs]
+    wall = time.perf_counter() - t
+    n, decisions, ticks = _totals(results)
+    print(f"[rate] bc, full stack, one process: {n} trials, {decisions} decisions, {ticks} "
+          f"control ticks in {wall:.2f} s -> {decisions / wall:,.1f} decision steps/s, "
+          f"{ticks / wall:,.0f} ticks/s ({ticks / max(decisions, 1):.1f} ticks per decision; "
+          "target >= 1,000 decision steps/s)")
+
+
+def bench_scale(params, checkpoints: Path, trials: int, worlds: list[str]) -> None:
+    from bcnav_pipeline.evaluation.jobs import run_jobs
+
+    jobs = _jobs(params, checkpoints, ["bc", "planner"], trials, worlds)
+    walls = {}
+    for workers in (1, 2):
+        t = time.perf_counter()
+        results = run_jobs(jobs, workers=workers)
+        walls[workers] = time.perf_counter() - t
+        n, decisions, _ = _totals(results)
+        print(f"[scale] {workers} process(es): {len(jobs)} jobs, {n} trials, {decisions} "
+              f"decisions in {walls[workers]:.2f} s ({decisions / walls[workers]:,.1f} "
+              "decisions/s, process start-up included)")
+    print(f"[scale] speed-up 2 vs 1: {walls[1] / walls[2]:.2f}x (target >= 1.8x)")
+
+
+def bench_paper(params, checkpoints: Path, trials: int, worlds: list[str]) -> None:
+    from bcnav_pipeline.config import Params
+    from bcnav_pipeline.evaluation.jobs import run_job
+
+    methods = list(params.evaluate.methods)
+    per_trial = {}
+    for method in methods:
+        jobs = _jobs(params, checkpoints, [method], trials, worlds)
+        run_job(jobs[0])
+        t = time.perf_counter()
+        results = [run_job(j) for j in jobs]
+        per_trial[method] = (time.perf_counter() - t) / max(_totals(results)[0], 1)
+        print(f"[paper] {method}: {per_trial[method]:.3f} s per trial")
+    d = Params()
+    n_tasks = 6
+    total_s = sum(per_trial.values()) * len(d.suites) * n_tasks * d.evaluate.trials_per_task
+    workers = d.evaluate.workers
+    print(f"[paper] projected paper-scale evaluate ({len(d.suites)} suites x {n_tasks} tasks x "
+          f"{d.evaluate.trials_per_task} trials x {len(methods)} methods, 1 seed): "
+          f"{total_s / 60:.1f} CPU-min, {total_s / workers / 60:.1f} min on {workers} workers "
+          "(target < 5 min)")
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="bcnav bench evaluate", description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--only", nargs="+", choices=SECTIONS, default=list(SECTIONS))
+    parser.add_argument("--trials", type=int, default=4, help="Trials per job.")
+    parser.add_argument("--worlds", nargs="+", default=None, help="Default: all built-in.")
+    parser.add_argument("--checkpoints", type=Path, default=None,
+                        help="Folder of <method>/seed-0 checkpoints (default: untrained).")
+    args = parser.parse_args(argv)
+    from bcnav_pipeline.config import Params
+    from bcnav_pipeline.worlds import list_worlds
+
+    params = Params()
+    worlds = args.worlds or list_worlds()
+    with tempfile.TemporaryDirectory(prefix="bcnav-bench-eval-") as tmp:
+        checkpoints = args.checkpoints or _untrained_checkpoints(Path(tmp))
+        for section in args.only:
+            {"rate": bench_rate, "scale": bench_scale, "paper": bench_paper}[section](
+                params, checkpoints, args.trials, worlds)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
