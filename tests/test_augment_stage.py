@@ -27,7 +27,7 @@ from bcnav_pipeline.constants import (
     OBS_SEMANTIC_STACK,
     OBS_STATE,
 )
-from bcnav_pipeline.data.reader import load_lerobot, read_episodes
+from bcnav_pipeline.data.reader import load_lerobot, read_episodes, read_provenance
 from bcnav_pipeline.data.stats import check_stats, load_stored_stats
 from bcnav_pipeline.pipeline import run_stage
 
@@ -89,12 +89,30 @@ def test_train_datasets_load_offline_and_stats_match(trained, name):
 
 
 def test_disabled_augmentation_keeps_main_frames_only(tmp_path):
-    # Two planner decisions: LeRobot 0.6.1 aggregates the stats of a 1-frame episode with 2-D
-    # features (the stacks) in a different shape and fails; the data writer owns that case.
-    project = build_raw_project(tmp_path, short_planner_decisions=2)
+    # The second planner episode has a single decision: a 1-frame episode with 2-D stacks.
+    project = build_raw_project(tmp_path, short_planner_decisions=1)
     project.params.augment.enabled = False
     run_stage(project, "segment")
     run_stage(project, "augment")
     train = read_episodes(tmp_path / "datasets" / SUITE / "human_train")
     assert [ep.num_frames for ep in train] == [2, 2]
     assert set(train[0].frames[FRAME_TYPE].ravel().tolist()) == {0}
+    planner_root = tmp_path / "datasets" / SUITE / "planner_train"
+    planner = read_episodes(planner_root)
+    assert [ep.num_frames for ep in planner] == [3, 1]
+    assert tuple(load_lerobot(planner_root)[3][OBS_LIDAR_STACK].shape) == (2, 72)
+    assert load_stored_stats(planner_root)[OBS_LIDAR_STACK]["mean"].shape == (72,)
+    assert check_stats(planner_root) == []
+
+
+def test_segment_and_augment_datasets_record_stage_provenance(trained):
+    from bcnav_pipeline.stages import augment, segment
+
+    root = trained.root / "datasets" / SUITE
+    for stage, name in ((segment, "planner_segments"), (augment, "human_train")):
+        made_by = read_provenance(root / name)["provenance"]
+        assert made_by["stage"] == stage.NAME
+        assert made_by["params"] == trained.params.slice(stage.STAGE.params)
+        assert "git_sha" in made_by and "git_dirty" in made_by
+        assert made_by["suite"] == SUITE and made_by["kind"] == name.split("_")[0]
+    assert read_provenance(root / "human_train")["provenance"]["stack_size"] == 2

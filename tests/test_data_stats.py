@@ -12,14 +12,17 @@ import pytest
 from data_factories import make_dataset
 
 from bcnav_pipeline.config import Params
-from bcnav_pipeline.constants import OBS_LIDAR, OBS_STATE
+from bcnav_pipeline.constants import OBS_LIDAR, OBS_LIDAR_STACK, OBS_STATE
 from bcnav_pipeline.data import (
     check_stats,
     read_episodes,
     recompute_stats,
     stage_provenance,
+    train_features,
     validate_dataset,
 )
+from bcnav_pipeline.data.reader import column_to_numpy, read_episode_records, read_features, read_frame_table
+from bcnav_pipeline.data.stats import QUANTILE_BINS, episode_stats, load_stored_stats
 
 
 def test_recomputed_stats_match_numpy_over_all_frames(tmp_path):
@@ -108,3 +111,83 @@ def test_stage_provenance_names_stage_params_slice_and_git_sha(tmp_path):
     assert provenance["params"] == {"segment": {"displacement_m": 2.0}, "actions.radius_m": 2.0}
     assert "git_sha" in provenance and provenance["git_sha"] is None
     json.dumps(provenance)
+
+
+def test_episode_stats_docstring_example_holds():
+    import doctest
+
+    import bcnav_pipeline.data.stats as stats_module
+
+    result = doctest.testmod(stats_module)
+    assert result.attempted > 0 and result.failed == 0
+
+
+def test_one_frame_episode_stats_have_the_multi_frame_shapes():
+    features = train_features(stack_size=2, bearing_bins=20)
+    rng = np.random.default_rng(3)
+    one = {OBS_LIDAR_STACK: rng.uniform(0, 10, (1, 2, 72)).astype(np.float32)}
+    three = {OBS_LIDAR_STACK: rng.uniform(0, 10, (3, 2, 72)).astype(np.float32)}
+    stats_one = episode_stats(one, features)[OBS_LIDAR_STACK]
+    stats_three = episode_stats(three, features)[OBS_LIDAR_STACK]
+    assert {n: v.shape for n, v in stats_one.items()} == {n: v.shape for n, v in stats_three.items()}
+    assert stats_one["mean"].shape == (72,) and stats_one["count"].tolist() == [1]
+    rows = one[OBS_LIDAR_STACK].reshape(2, 72)
+    np.testing.assert_allclose(stats_one["mean"], rows.mean(axis=0), rtol=1e-6)
+    np.testing.assert_array_equal(stats_one["min"], rows.min(axis=0))
+    # LeRobot's own convention for longer episodes: pooled over frames and stack rows.
+    np.testing.assert_allclose(
+        stats_three["mean"], three[OBS_LIDAR_STACK].reshape(6, 72).mean(axis=0), rtol=1e-6
+    )
+    assert stats_three["count"].tolist() == [3]
+
+
+def test_long_fresh_episodes_pass_check_stats_with_the_defaults(tmp_path):
+    root = make_dataset(tmp_path / "ds", "raw", num_episodes=3, num_frames=250)
+    assert check_stats(root) == []
+
+
+def _stats_from_float64_timestamps(root):
+    """stats.json as LeRobot's add_frame path makes it: timestamps k / fps in float64."""
+    from lerobot.datasets.compute_stats import aggregate_stats
+    from lerobot.datasets.io_utils import write_stats
+
+    features = read_features(root, include_defaults=True)
+    table = read_frame_table(root)
+    columns = {k: column_to_numpy(table.column(k), ft["shape"]) for k, ft in features.items()}
+    columns = {k: v.reshape(len(v)) if features[k]["shape"] == (1,) else v for k, v in columns.items()}
+    per_episode = []
+    for record in read_episode_records(root):
+        rows = slice(record.dataset_from_index, record.dataset_to_index)
+        episode = {k: v[rows] for k, v in columns.items()}
+        episode["timestamp"] = np.arange(record.length) / 10.0
+        per_episode.append(episode_stats(episode, features))
+    write_stats(aggregate_stats(per_episode), root)
+
+
+def test_quantiles_are_compared_within_histogram_bins_and_the_rest_exactly(tmp_path):
+    root = make_dataset(tmp_path / "ds", "raw", num_episodes=3, num_frames=250)
+    _stats_from_float64_timestamps(root)
+    stored, fresh = load_stored_stats(root), recompute_stats(root)
+    q_diff = max(abs(float(stored["timestamp"][q][0] - fresh["timestamp"][q][0])) for q in ("q90", "q99"))
+    bin_width_s = 25.1 / QUANTILE_BINS  # timestamps span 0 .. 25.1 s
+    assert 1e-4 < q_diff < bin_width_s  # values hopped a histogram bin edge
+    assert check_stats(root) == []
+    assert check_stats(root, quantile_bins=0.0) == [
+        f"stats['timestamp']: stored q90, q99 differ from recomputed (max |diff| {q_diff:.3g})"
+    ]
+
+    path = root / "meta" / "stats.json"
+    stats = json.loads(path.read_text())
+    stats["timestamp"]["q50"][0] += 3 * bin_width_s
+    stats[OBS_STATE]["mean"][0] *= 1 + 1e-5  # within the former rtol=1e-4
+    stats[OBS_STATE]["q10"][1] += 0.5 * 10.0 / QUANTILE_BINS  # within a bin: fine
+    stats[OBS_LIDAR]["count"][0] += 1
+    path.write_text(json.dumps(stats))
+    assert check_stats(root) == [
+        "stats['observation.lidar']: stored count differ from recomputed (max |diff| 1)",
+        (
+            "stats['observation.state']: stored mean differ from recomputed "
+            f"(max |diff| {abs(fresh[OBS_STATE]['mean'][0]) * 1e-5:.3g})"
+        ),
+        f"stats['timestamp']: stored q50 differ from recomputed (max |diff| {3 * bin_width_s:.3g})",
+    ]

@@ -5,10 +5,18 @@ from __future__ import annotations
 import json
 
 import numpy as np
+import pyarrow.parquet as pq
 import pytest
 from data_factories import KIND_FEATURES, make_dataset, make_episode, make_episodes, make_metadata
 
-from bcnav_pipeline.constants import ACTION, OBS_LIDAR, OBS_LIDAR_STACK, OBS_STATE, WAYPOINT_CLASS
+from bcnav_pipeline.constants import (
+    ACTION,
+    OBS_BEARING_STACK,
+    OBS_LIDAR,
+    OBS_LIDAR_STACK,
+    OBS_STATE,
+    WAYPOINT_CLASS,
+)
 from bcnav_pipeline.data import (
     Episode,
     EpisodeMetadata,
@@ -18,6 +26,8 @@ from bcnav_pipeline.data import (
     read_episode_records,
     read_episodes,
     read_provenance,
+    train_features,
+    validate_dataset,
     write_dataset,
 )
 
@@ -191,3 +201,35 @@ def test_an_empty_episode_list_is_an_error(tmp_path):
     with pytest.raises(ValueError, match="no episodes to write"):
         write_dataset(tmp_path / "ds", "bcnav/empty", 10, KIND_FEATURES["raw"](), [])
     assert not (tmp_path / "ds").exists()
+
+
+def test_one_frame_episodes_of_the_train_features_write_and_load(tmp_path):
+    from lerobot.datasets import LeRobotDataset
+
+    features = train_features(stack_size=2, bearing_bins=20)
+    lengths = [1, 3, 1]  # 1-frame episodes first, between and after longer ones
+    episodes = [make_episode("train", n, index=i) for i, n in enumerate(lengths)]
+    write_dataset(tmp_path / "ds", "bcnav/one_frame", 10, features, episodes)
+    write_dataset(tmp_path / "long", "bcnav/long", 10, features, make_episodes("train", 2, num_frames=3))
+
+    dataset = LeRobotDataset("bcnav/one_frame", root=tmp_path / "ds", video_backend="pyav")
+    assert dataset.num_episodes == 3 and len(dataset) == 5
+    item = dataset[4]  # episode 2, its only frame
+    assert int(item["episode_index"]) == 2 and int(item["frame_index"]) == 0
+    np.testing.assert_array_equal(item[OBS_LIDAR_STACK].numpy(), episodes[2].frames[OBS_LIDAR_STACK][0])
+    assert tuple(item[OBS_BEARING_STACK].shape) == (2, 20)
+    # stats.json keeps LeRobot's multi-frame shapes: (72,) for the (2, 72) stacks.
+    long_stats = json.loads((tmp_path / "long" / "meta" / "stats.json").read_text())
+    stats = json.loads((tmp_path / "ds" / "meta" / "stats.json").read_text())
+    shapes = {k: {n: np.shape(v) for n, v in ft.items()} for k, ft in stats.items()}
+    assert shapes == {k: {n: np.shape(v) for n, v in ft.items()} for k, ft in long_stats.items()}
+    assert shapes[OBS_LIDAR_STACK]["mean"] == (72,) and stats[OBS_LIDAR_STACK]["count"] == [5]
+    rows = np.concatenate([e.frames[OBS_LIDAR_STACK].reshape(-1, 72) for e in episodes])
+    np.testing.assert_allclose(stats[OBS_LIDAR_STACK]["mean"], rows.mean(axis=0), rtol=1e-5)
+    np.testing.assert_array_equal(stats[OBS_LIDAR_STACK]["max"], rows.max(axis=0))
+    np.testing.assert_allclose(dataset.meta.stats[OBS_LIDAR_STACK]["std"], rows.std(axis=0), rtol=1e-4)
+    episode_table = pq.read_table(next((tmp_path / "ds" / "meta" / "episodes").rglob("*.parquet")))
+    assert episode_table.column(f"stats/{OBS_LIDAR_STACK}/count").to_pylist() == [[1], [3], [1]]
+    assert [len(m) for m in episode_table.column(f"stats/{OBS_LIDAR_STACK}/mean").to_pylist()] == [72] * 3
+    assert check_stats(tmp_path / "ds") == []
+    assert validate_dataset(tmp_path / "ds") == []

@@ -158,3 +158,37 @@ def test_min_target_clearance(world) -> None:
     # blue box: centre (6, 5), 1.5 x 1.5 m -> faces at x = 5.25 and y = 5.75
     poses = np.array([[3.0, 5.0, 0.0], [4.25, 5.0, 0.0], [6.0, 7.0, 0.0]])
     assert R.min_target_clearance_m(world, poses) == pytest.approx(1.0)
+
+
+def test_bc_masked_boxed_in_falls_back_to_the_clearest_waypoint(world, stack) -> None:
+    # Near the south-west corner, facing it: every waypoint (2 m, -90..+90 deg) is off the map.
+    pose = np.array([1.0, 1.0, -3 * math.pi / 4])
+    masked = C.PolicyChooser(FakePolicy([0.0] * 4 + [9.0] + [0.0] * 4), stack, PARAMS.actions,
+                             masked=True)
+    assert not any(masked.admissible(c, pose) for c in range(9))
+    chosen = masked.choose(StateStack().current(), pose, np.zeros(2))
+    assert 0 <= chosen < 9 and masked.fallback_choices == 1 and masked.masked_choices == 0
+
+
+def test_plan_jobs_chunks_trials_and_covers_every_combination() -> None:
+    from bcnav_pipeline.evaluation.jobs import plan_jobs
+
+    params = Params.model_validate({
+        "suites": {"simple": {"train_world": "simple_train", "test_world": "simple_test"}},
+        "train": {"methods": ["bc"], "seeds": [0, 1]},
+        "evaluate": {"methods": ["bc", "planner", "bc_masked", "bojarski"],
+                     "trials_per_task": 25},
+    })
+    jobs = plan_jobs(params, {}, lambda rel: "/abs/" + rel, trials_per_job=10)
+    # bojarski is not trained -> left out; planner runs under the first seed only
+    assert {j.method for j in jobs} == {"bc", "planner", "bc_masked"}
+    assert {j.seed for j in jobs if j.method == "planner"} == {0}
+    assert [j.trials for j in jobs[:3]] == [tuple(range(10)), tuple(range(10, 20)),
+                                            tuple(range(20, 25))]
+    per = {}
+    for j in jobs:
+        per.setdefault((j.world, j.task_id, j.method, j.seed), []).extend(j.trials)
+    assert len(per) == 6 * (2 + 1 + 2)  # tasks x (bc seeds + planner + bc_masked seeds)
+    assert all(sorted(v) == list(range(25)) for v in per.values())
+    bc_masked = next(j for j in jobs if j.method == "bc_masked" and j.seed == 1)
+    assert bc_masked.checkpoint == "/abs/stages/finetune/simple/bc/seed-1"

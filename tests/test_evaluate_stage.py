@@ -12,7 +12,7 @@ import pytest
 import yaml
 from eval_factories import eval_task_demos, make_checkpoint, write_demo_dataset
 
-from bcnav_pipeline.data import dataset_content_hash, read_episode_records
+from bcnav_pipeline.data import dataset_content_hash, read_episode_records, read_provenance
 from bcnav_pipeline.pipeline import Registry, run_stage
 from bcnav_pipeline.project import open_project
 from bcnav_pipeline.stages import evaluate, report
@@ -114,3 +114,20 @@ def test_two_workers_give_the_same_table(evaluated, tmp_path, monkeypatch) -> No
     one = pd.read_parquet(evaluated / "stages/evaluate/simple/trials.parquet")
     one = one[one["method"].isin(["bc", "planner"])].reset_index(drop=True)
     pd.testing.assert_frame_equal(two, one)
+
+
+def test_corrupt_checkpoint_is_an_input_error(tmp_path, monkeypatch) -> None:
+    from bcnav_pipeline.pipeline import StageInputError
+
+    root = _make_project(tmp_path, monkeypatch, methods=["bc"])
+    (root / "stages/finetune/simple/bc/seed-0/config.json").write_text("{}")
+    with pytest.raises(StageInputError, match=r"seed-0"):
+        run_stage(_project(root), "evaluate")
+    assert not (root / "stages/evaluate/simple/trials.parquet").exists()
+
+
+def test_rollout_dataset_records_stage_provenance(evaluated) -> None:
+    made_by = read_provenance(evaluated / "datasets/simple/eval_rollouts")["provenance"]
+    assert made_by["stage"] == evaluate.NAME and made_by["suite"] == "simple"
+    assert made_by["params"] == _project(evaluated).params.slice(evaluate.STAGE.params)
+    assert "git_sha" in made_by

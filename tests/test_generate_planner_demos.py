@@ -17,7 +17,7 @@ pytest.importorskip("lerobot")
 
 from bcnav_pipeline.config import Params, SuiteParams
 from bcnav_pipeline.constants import ACTION, OBS_LIDAR, OBS_STATE, WAYPOINT_CLASS
-from bcnav_pipeline.data.reader import load_lerobot, read_episodes
+from bcnav_pipeline.data.reader import load_lerobot, read_episodes, read_provenance
 from bcnav_pipeline.data.stats import check_stats
 from bcnav_pipeline.demos import planner as planner_demos
 from bcnav_pipeline.pipeline import Project, Registry, run_stage
@@ -78,6 +78,9 @@ def test_stage_writes_a_loadable_planner_dataset(tmp_path):
     item = ds[0]
     assert tuple(item[OBS_LIDAR].shape) == (72,)
     assert check_stats(root) == []
+    made_by = read_provenance(root)["provenance"]
+    assert made_by["stage"] == stage.NAME and made_by["seed"] == 3
+    assert made_by["params"] == project.params.slice(stage.STAGE.params) and "git_sha" in made_by
 
 
 def test_one_seed_gives_identical_data_for_one_and_two_workers(tmp_path):

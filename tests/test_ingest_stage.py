@@ -13,7 +13,7 @@ pytest.importorskip("pybullet")
 
 from bcnav_pipeline.config import Params, SuiteParams
 from bcnav_pipeline.constants import ACTION, OBS_LIDAR, OBS_SEMANTIC, OBS_STATE, WAYPOINT_CLASS
-from bcnav_pipeline.data.reader import load_lerobot, read_episodes
+from bcnav_pipeline.data.reader import load_lerobot, read_episodes, read_provenance
 from bcnav_pipeline.data.stats import check_stats, load_stored_stats
 from bcnav_pipeline.demos.jobs import ScriptJob, run_script_job
 from bcnav_pipeline.demos.pose_log import write_pose_log
@@ -85,7 +85,7 @@ def test_ingested_datasets_load_offline_and_stats_match(scripted, name):
     root = scripted.root / "datasets/simple" / name
     ds = load_lerobot(root)
     assert ds.fps == 10 and ds.num_episodes == (3 if name == "human_raw" else 6)
-    assert check_stats(root, rtol=1e-3) == []  # LeRobot quantiles are histogram estimates
+    assert check_stats(root) == []
     state = np.concatenate([ep.frames[OBS_STATE] for ep in read_episodes(root)])
     stored = load_stored_stats(root)
     np.testing.assert_allclose(stored[OBS_STATE]["mean"], state.mean(axis=0), rtol=1e-5)
@@ -161,3 +161,11 @@ def test_recording_of_a_world_outside_the_suite_is_rejected(tmp_path):
 def test_missing_raw_folder_is_an_input_error(tmp_path):
     with pytest.raises(StageInputError, match="missing input"):
         run_stage(_project(tmp_path, _params(source="recordings")), "ingest_human_demos")
+
+
+def test_ingested_datasets_record_stage_provenance(scripted):
+    for name in ("human_raw", "human_eval_raw"):
+        made_by = read_provenance(scripted.root / "datasets/simple" / name)["provenance"]
+        assert made_by["stage"] == ingest_human_demos.NAME
+        assert made_by["params"] == scripted.params.slice(ingest_human_demos.STAGE.params)
+        assert "git_sha" in made_by and made_by["suite"] == "simple" and made_by["source"] == "scripted"

@@ -7,6 +7,7 @@ import math
 from types import SimpleNamespace
 
 import numpy as np
+import pytest
 
 from bcnav_pipeline.actions import class_to_world_waypoint, nearest_class_world
 from bcnav_pipeline.config import Params
@@ -19,7 +20,7 @@ from bcnav_pipeline.constants import (
     WAYPOINT_CLASS,
 )
 from bcnav_pipeline.demos.planner import choose_class, run_planner_demo
-from bcnav_pipeline.nav.sampling import sample_start_goal
+from bcnav_pipeline.nav.sampling import SamplingError, sample_start_goal
 from bcnav_pipeline.nav.stack import NavStack
 from bcnav_pipeline.worlds.model import Obstacle, SpawnRegion, World
 
@@ -149,3 +150,15 @@ def test_demo_fails_within_the_decision_budget_when_the_goal_is_too_far():
     result = run_planner_demo(FakeSim(WORLD), stack, (2.0, 1.5, 0.0), (8.0, 1.5), nav, p.actions)
     assert result.outcome == "decision_budget" and not result.success
     assert len(result.decision_frames) == 2
+
+
+def test_sampler_keeps_clearance_and_reports_an_impossible_request():
+    _, stack = _stack()
+    rng = np.random.default_rng(0)
+    for _ in range(5):
+        pair = sample_start_goal(stack, rng, 4.0)
+        fp = stack.local_planner.footprint
+        assert stack.costmap.clearance_at(np.array(pair.start[:2])) >= fp.circumscribed_radius_m
+        assert stack.costmap.clearance_at(np.array(pair.goal)) >= fp.circumscribed_radius_m
+    with pytest.raises(SamplingError, match="no start/goal pair at least 50"):
+        sample_start_goal(stack, rng, 50.0, max_attempts=20)

@@ -135,12 +135,17 @@ def test_fast_layers_match_torch():
     x.grad = None
     torch.nn.functional.max_pool1d(x, 3).sum().backward()
     torch.testing.assert_close(grad_fast, x.grad)
-    drop = FastDropout(0.5)
     torch.manual_seed(0)
-    out = drop(torch.ones(200, 200))
-    assert set(out.unique().tolist()) == {0.0, 2.0}
-    assert abs(float((out == 0).float().mean()) - 0.5) < 0.01
-    assert torch.equal(drop.eval()(x), x)
+    for p in (0.5, 0.2):
+        drop = FastDropout(p)
+        out = drop(torch.ones(3, 100, 101))
+        assert set(out.unique().tolist()) == {0.0, 1.0 / (1.0 - p)}
+        assert abs(float((out == 0).float().mean()) - p) < 0.01
+        assert torch.equal(drop.eval()(x), x)
+    # p = 0.5 masks: no pattern along the bit positions of a word (each position ~ 1/2)
+    masks = torch.stack([FastDropout(0.5).train()(torch.ones(62 * 50)) for _ in range(40)])
+    per_bit = (masks.view(40, 50, 62) > 0).float().mean(dim=(0, 1))
+    assert per_bit.min() > 0.4 and per_bit.max() < 0.6
 
 
 def test_config_rejects_bad_values_and_unknown_keys():

@@ -49,3 +49,13 @@ def test_report_stage_bad_trials_table_names_the_file(tmp_path, monkeypatch) -> 
     with pytest.raises(StageInputError, match=r"trials\.parquet: missing columns \['inv_mhd'\]"):
         run_stage(_project(root), "report")
     assert not (root / "reports" / "index.html").exists()
+
+
+def test_two_clean_projects_give_identical_metrics(tmp_path, monkeypatch) -> None:
+    roots = [make_report_project(tmp_path / name, monkeypatch) for name in ("a", "b")]
+    for root in roots:
+        run_stage(_project(root), "report")
+    a, b = ((root / "reports" / "metrics.json").read_bytes() for root in roots)
+    assert a == b
+    figs = [sorted((root / "reports" / "figures").iterdir()) for root in roots]
+    assert [p.read_bytes() for p in figs[0]] == [p.read_bytes() for p in figs[1]]

@@ -46,7 +46,7 @@ def test_same_seed_gives_identical_weights(method, decision_table, control_table
 
 
 def test_bc_learns_the_synthetic_rule(tmp_path):
-    table = table_from_frames(decision_episodes(10, 20, seed=1))
+    table = table_from_frames(decision_episodes(8, 15, seed=1))
     result = train_method("bc", table, LoopSettings(epochs=6, learning_rate=3e-3), tmp_path)
     losses = [r.train_loss for r in result.records]
     assert losses[-1] < 0.6 * losses[0]

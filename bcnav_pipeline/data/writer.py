@@ -43,6 +43,7 @@ from .layout import (
     PROVENANCE_FILE,
     episode_files,
 )
+from .stats import episode_stats
 
 logger = logging.getLogger(__name__)
 
@@ -161,8 +162,24 @@ def _write(
         video_backend="pyav",  # no videos; skips probing torchcodec
     )
     skip = _skip_image_embedding(spec) if fast_path else contextlib.nullcontext()
-    with skip:
+    with skip, _one_frame_safe_stats():
         _save_all(dataset, fps, prepared)
+
+
+@contextlib.contextmanager
+def _one_frame_safe_stats() -> Iterator[None]:
+    """Make LeRobot's writer compute per-episode stats with :func:`episode_stats`.
+
+    LeRobot 0.6.1 gives a one-frame episode's 2-D features (``observation.lidar_stack``,
+    (2, 72)) stats of shape (2, 72) instead of the (72,) of every longer episode, and saving
+    such an episode next to others fails with ``ArrowInvalid``. ``episode_stats`` is LeRobot's
+    ``compute_episode_stats`` with that one case reduced like the others, so ``stats.json`` and
+    the per-episode stats columns keep LeRobot's multi-frame shapes.
+    """
+    from lerobot.datasets import dataset_writer
+
+    with mock.patch.object(dataset_writer, "compute_episode_stats", episode_stats):
+        yield
 
 
 def _save_all(dataset: Any, fps: int, prepared: list[tuple[dict[str, np.ndarray], Episode]]) -> None:

@@ -61,7 +61,9 @@ class PolicyChooser:
     """The bc model: the most probable waypoint class (``masked=False``), or, with
     ``masked=True`` (``bc_masked``, paper §5), the most probable class whose waypoint is not
     inside the inflated obstacles: costmap cost below INSCRIBED at the waypoint and the
-    footprint free there when heading towards it. With no admissible class, the argmax."""
+    footprint free there when heading towards it. When no class is admissible (the robot is
+    boxed in), the class whose waypoint pose has the largest footprint clearance, counted in
+    ``fallback_choices``."""
 
     def __init__(self, policy: Any, stack: NavStack, actions: ActionParams,
                  masked: bool = False) -> None:
@@ -70,6 +72,7 @@ class PolicyChooser:
         self.actions = actions
         self.masked = masked
         self.masked_choices = 0
+        self.fallback_choices = 0
 
     def reset(self) -> None:
         pass
@@ -83,12 +86,16 @@ class PolicyChooser:
             out = policy.model(*policy.processor.inputs(stacked_columns(stacked)))
         return out.reshape(-1).numpy()
 
-    def admissible(self, cls: int, pose: np.ndarray) -> bool:
+    def _waypoint_pose(self, cls: int, pose: np.ndarray) -> np.ndarray:
         wp = class_to_world_waypoint(cls, pose, self.actions)
-        if int(self.stack.costmap.cost_at(wp)) >= INSCRIBED:
+        return np.array([wp[0], wp[1], math.atan2(wp[1] - pose[1], wp[0] - pose[0])])
+
+    def admissible(self, cls: int, pose: np.ndarray) -> bool:
+        """The waypoint of ``cls`` is outside the inflated obstacles (see the class doc)."""
+        wp = self._waypoint_pose(cls, pose)
+        if int(self.stack.costmap.cost_at(wp[:2])) >= INSCRIBED:
             return False
-        heading = math.atan2(wp[1] - pose[1], wp[0] - pose[0])
-        return self.stack.local_planner.is_pose_free(np.array([wp[0], wp[1], heading]))
+        return self.stack.local_planner.is_pose_free(wp)
 
     def choose(self, stacked: StackedState, pose: np.ndarray, goal_xy: np.ndarray) -> int:
         scores = self.scores(stacked)
@@ -99,7 +106,10 @@ class PolicyChooser:
             if self.admissible(cls, pose):
                 self.masked_choices += int(cls != best)
                 return cls
-        return best
+        clearance = [float(self.stack.local_planner.footprint_clearance_m(
+            self._waypoint_pose(c, pose))) for c in range(len(scores))]
+        self.fallback_choices += 1
+        return int(np.argmax(clearance))
 
 
 class PlannerChooser:

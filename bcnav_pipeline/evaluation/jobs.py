@@ -86,19 +86,26 @@ class TrialRollout:
     commands: np.ndarray
 
 
+#: Trials per job: small enough to balance the pool, large enough to amortise the job.
+TRIALS_PER_JOB = 10
+
+
 def plan_jobs(
     params: Any,
     references: dict[tuple[str, str], np.ndarray],
     resolve_checkpoint: Callable[[str], str],
+    trials_per_job: int = TRIALS_PER_JOB,
 ) -> list[EvalJob]:
-    """Jobs for every suite, world (train, test), eval task, method and training seed.
+    """Jobs for every suite, world (train, test), eval task, method and training seed, each
+    with up to ``trials_per_job`` consecutive trial indices.
 
     ``resolve_checkpoint`` maps a relative checkpoint folder to an absolute one (a stage
     passes ``ctx.input_path``). The planner runs once, under the first training seed."""
     from bcnav_pipeline.worlds import load_world
 
     data = params.model_dump(mode="json")
-    trials = tuple(range(params.evaluate.trials_per_task))
+    n = params.evaluate.trials_per_task
+    chunks = [tuple(range(k, min(k + trials_per_job, n))) for k in range(0, n, trials_per_job)]
     jobs = []
     for suite, pair in params.suites.items():
         for role, world_name in (("train", pair.train_world), ("test", pair.test_world)):
@@ -112,12 +119,12 @@ def plan_jobs(
                         else params.train.seeds
                     for seed in seeds:
                         rel = checkpoint_dir(method, suite, seed)
-                        jobs.append(EvalJob(
+                        ckpt = None if rel is None else str(resolve_checkpoint(rel))
+                        jobs += [EvalJob(
                             suite=suite, world_role=role, world=world_name, task_id=task_id,
-                            method=method, seed=int(seed), trials=trials,
-                            checkpoint=None if rel is None else str(resolve_checkpoint(rel)),
+                            method=method, seed=int(seed), trials=chunk, checkpoint=ckpt,
                             reference_xy=ref_t, params=data,
-                        ))
+                        ) for chunk in chunks]
     return jobs
 
 
@@ -125,29 +132,47 @@ def plan_jobs(
 # The worker side
 # ---------------------------------------------------------------------------------------------
 
-_WORLD_CACHE: dict[str, tuple[Any, Any]] = {}
-_POLICY_CACHE: dict[str, Any] = {}
+_WORLD_CACHE: dict[tuple[str, str], tuple[Any, Any]] = {}
+_POLICY_CACHE: dict[tuple[str, float], Any] = {}
+_CACHE_SIZE = 8
 
 
 def _world_runtime(world_name: str, params: Any) -> tuple[Any, Any]:
-    """(Simulation, NavStack) of a world, built once per process."""
-    if world_name not in _WORLD_CACHE:
+    """(Simulation, NavStack) of a world, built once per process for the same world file and
+    sim/nav params."""
+    import json
+
+    from bcnav_pipeline.worlds import load_world
+
+    world = load_world(world_name)
+    key = (world_name, json.dumps([world.model_dump(mode="json"),
+                                   params.sim.model_dump(mode="json"),
+                                   params.nav.model_dump(mode="json")], sort_keys=True))
+    if key not in _WORLD_CACHE:
         from bcnav_pipeline.nav.stack import NavStack
         from bcnav_pipeline.sim import Simulation
-        from bcnav_pipeline.worlds import load_world
 
-        world = load_world(world_name)
-        _WORLD_CACHE[world_name] = (Simulation(world, params.sim, seed=0),
-                                    NavStack.build(world, params.nav, params.sim))
-    return _WORLD_CACHE[world_name]
+        if len(_WORLD_CACHE) >= _CACHE_SIZE:
+            old_key = next(iter(_WORLD_CACHE))
+            _WORLD_CACHE.pop(old_key)[0].close()
+        _WORLD_CACHE[key] = (Simulation(world, params.sim, seed=0),
+                             NavStack.build(world, params.nav, params.sim))
+    return _WORLD_CACHE[key]
 
 
 def _policy(path: str) -> Any:
-    if path not in _POLICY_CACHE:
-        from bcnav_pipeline.training.checkpoint import load_checkpoint
+    """A checkpoint, loaded once per process (reloaded when its weights file changes)."""
+    from bcnav_pipeline.training.checkpoint import MODEL_FILE, load_checkpoint
 
-        _POLICY_CACHE[path] = load_checkpoint(path)
-    return _POLICY_CACHE[path]
+    try:
+        key = (path, os.stat(os.path.join(path, MODEL_FILE)).st_mtime)
+    except OSError:  # let load_checkpoint say what is wrong with the folder
+        return load_checkpoint(path)
+    if key not in _POLICY_CACHE:
+        if len(_POLICY_CACHE) >= _CACHE_SIZE:
+            _POLICY_CACHE.pop(next(iter(_POLICY_CACHE)))
+        _POLICY_CACHE[key] = load_checkpoint(path)
+    return _POLICY_CACHE[key]
 
 
 def _limit_threads() -> None:

@@ -7,10 +7,11 @@ the ones whose footprint (covering circles, :class:`~bcnav_pipeline.nav.footprin
 comes closer to an obstacle than ``circle_radius + footprint_padding_m``, and picks the lowest
 score::
 
-    path_distance_bias * goal distance at the end of the arc   [m]
+    path_distance_bias * max(closest goal distance on the arc, goal_tolerance_m)  [m]
   + heading_bias       * |heading error at the end|            [rad]
   + obstacle_cost_bias * max costmap cost along the arc        [0..252]
                          less the cost of the robot's cell (clipped at 0)
+  - speed_bias         * v                                     [m/s]
 
 The goal distance is, as in base_local_planner's goal map, the cost-to-go of a small grid
 Dijkstra from the waypoint over a window around robot and waypoint (built once per waypoint on
@@ -79,7 +80,8 @@ class DWAPlanner:
         self.required_clearance_m = self.footprint.circle_radius_m + params.footprint_padding_m
         self._offsets = self.footprint.circle_offsets_m()
         steps = max(1, round(params.sim_time_s / _ROLLOUT_DT_S))
-        self._t_s = _ROLLOUT_DT_S * np.arange(1, steps + 1)
+        # Step 0 is the current pose (its clearance and cost come with the same lookups).
+        self._t_s = _ROLLOUT_DT_S * np.arange(0, steps + 1)
         lin, ang = np.meshgrid(np.linspace(0.0, 1.0, params.linear_samples),
                                np.linspace(-1.0, 1.0, params.angular_samples), indexing="ij")
         self._lin_grid, self._ang_grid = lin.ravel(), ang.ravel()
@@ -177,7 +179,7 @@ class DWAPlanner:
         idx = cm.flat_index(tx[..., None] + cos_th[..., None] * off,
                             ty[..., None] + sin_th[..., None] * off)  # (S, K, circles)
         clearance = cm.clearance_table[idx].min(axis=(1, 2))
-        now_clearance = float(self.footprint_clearance_m(pose)) - 1e-6
+        now_clearance = float(cm.clearance_table[idx[0, 0]].min()) - 1e-6
         # Moves that keep the required clearance (circle radius + padding) are admissible; so,
         # when the robot already brushes an obstacle, are moves that do not bring it any closer
         # (escape). When that leaves no move, the padding is dropped (the clearance lookup is
@@ -188,11 +190,12 @@ class DWAPlanner:
         if not (clearance >= thresholds[-1]).any():
             return LocalCommand(0.0, 0.0, "blocked")
         p = self.params
-        euclid = np.hypot(goal[0] - tx, goal[1] - ty)
-        goal_dist = self._goal_distance_m(pose, goal, tx, ty, euclid)
-        dist_m = goal_dist[:, -1]
-        # The closest approach along the arc counts too, so slowing down near the waypoint
-        # is not penalised for the overshoot of a constant-velocity rollout.
+        ax, ay = tx[:, 1:], ty[:, 1:]  # the arcs without the current pose
+        euclid = np.hypot(goal[0] - ax, goal[1] - ay)
+        goal_dist = self._goal_distance_m(pose, goal, ax, ay, euclid)
+        # The goal term is the closest approach along the arc, floored at the tolerance: every
+        # arc that reaches the waypoint scores alike, and the speed term then keeps the robot
+        # moving through it (no stop-and-go at each intermediate waypoint).
         along = euclid.min(axis=1)
         bearing = np.arctan2(goal[1] - ty[:, -1], goal[0] - tx[:, -1]) - th[:, -1]
         heading_err = np.abs(np.arctan2(np.sin(bearing), np.cos(bearing)))
@@ -201,12 +204,13 @@ class DWAPlanner:
             cm.flat_index(tx, ty))
         # Only cost *gained* along the arc counts, so a robot already in inflated space is
         # not frozen there by arcs that stay at its current cost level.
-        now_cost = float(cm.cost_table[cm.flat_index(np.array(x0), np.array(y0))])
-        obstacle = np.maximum(cm.cost_table[centre_idx].max(axis=1) - now_cost, 0.0)
+        arc_cost = cm.cost_table[centre_idx]
+        obstacle = (arc_cost.max(axis=1) - arc_cost[0, 0]).astype(np.float64)
         score = (
-            p.path_distance_bias * np.minimum(dist_m, goal_dist.min(axis=1) + p.goal_tolerance_m)
+            p.path_distance_bias * np.maximum(goal_dist.min(axis=1), p.goal_tolerance_m)
             + p.heading_bias * heading_err
             + p.obstacle_cost_bias * obstacle
+            - p.speed_bias * v
         )
         moving = (np.abs(v) >= _STUCK_SPEED) | (np.abs(w) >= _STUCK_SPEED)
         for threshold in thresholds:

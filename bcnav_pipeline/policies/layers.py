@@ -6,17 +6,27 @@ import torch
 from torch import nn
 
 
-class FastDropout(nn.Dropout):
-    """``nn.Dropout`` with the mask drawn by ``torch.rand`` instead of ``bernoulli_``.
+_BITS_PER_WORD = 62
+_BIT_SHIFTS = torch.arange(_BITS_PER_WORD, dtype=torch.int64)
 
-    Same distribution (each unit kept with probability ``1 - p``, scaled by ``1 / (1 - p)``) and
-    the same global RNG, but ~4x faster on CPU for the small tensors here (``bernoulli_`` costs
-    ~12 ns per element, a quarter of a training step of the BC model).
+
+class FastDropout(nn.Dropout):
+    """``nn.Dropout`` with a cheaper mask, drawn from the global torch RNG.
+
+    Same distribution: each unit is kept independently with probability ``1 - p`` and scaled by
+    ``1 / (1 - p)``. ``bernoulli_`` costs ~12 ns per element on CPU, a quarter of a BC training
+    step; here ``p = 0.5`` (the paper's rate) takes the mask from the bits of
+    ``torch.randint(0, 2**62)`` words (62 fair bits per draw, ~3x cheaper again than
+    ``torch.rand``), and any other ``p`` compares ``torch.rand`` with ``p``.
     """
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         if not self.training or self.p == 0.0:
             return x
+        if self.p == 0.5:
+            words = torch.randint(0, 2**_BITS_PER_WORD, (-(-x.numel() // _BITS_PER_WORD),))
+            bits = ((words.unsqueeze(1) >> _BIT_SHIFTS) & 1).flatten()[: x.numel()]
+            return x * bits.view(x.shape).to(x.dtype) * 2.0
         keep = torch.rand_like(x) >= self.p
         return x * keep.to(x.dtype) * (1.0 / (1.0 - self.p))
 

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 from bcnav_pipeline.config import Params
 from bcnav_pipeline.data.features import train_features
+from bcnav_pipeline.data.provenance import stage_provenance
 from bcnav_pipeline.data.reader import read_episodes
 from bcnav_pipeline.data.writer import write_dataset
 from bcnav_pipeline.pipeline import Stage, StageContext, StageInputError
@@ -45,9 +46,9 @@ def run(ctx: StageContext) -> None:
             summary = write_dataset(
                 ctx.output_path(f"datasets/{suite}/{kind}_train"), f"bcnav/{suite}_{kind}_train",
                 DECISION_FPS, features, episodes,
-                provenance={"stage": NAME, "suite": suite, "kind": kind,
-                            "rotation_deg": p.augment.rotation_deg,
-                            "corrective": p.augment.enabled, "stack_size": m},
+                provenance=stage_provenance(ctx, suite=suite, kind=kind,
+                                            rotation_deg=p.augment.rotation_deg,
+                                            corrective=p.augment.enabled, stack_size=m),
             )
             ctx.record(f"{suite}.{kind}.episodes", summary.num_episodes)
             ctx.record(f"{suite}.{kind}.samples", summary.num_frames)

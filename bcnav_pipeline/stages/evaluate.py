@@ -10,13 +10,14 @@ from __future__ import annotations
 import numpy as np
 
 from bcnav_pipeline.config import Params
-from bcnav_pipeline.data import write_dataset
+from bcnav_pipeline.data import stage_provenance, write_dataset
 from bcnav_pipeline.evaluation.episodes import ROLLOUT_FEATURES, rollout_episode
 from bcnav_pipeline.evaluation.jobs import checkpoint_dir, evaluable_methods, plan_jobs, run_jobs
 from bcnav_pipeline.evaluation.metrics import average_demonstration
 from bcnav_pipeline.evaluation.trials import trials_frame
 from bcnav_pipeline.pipeline import Stage, StageContext, StageInputError
 from bcnav_pipeline.report.loaders import human_eval_path, load_human_demos, trials_path
+from bcnav_pipeline.training.checkpoint import CheckpointError
 
 NAME = "evaluate"
 
@@ -60,8 +61,11 @@ def run(ctx: StageContext) -> None:
     ctx.record_seed("evaluate", ev.seed)
     ctx.record_seed("training_seeds", list(p.train.seeds))
     with ctx.progress("evaluation jobs", total=len(jobs)) as bar:
-        results = run_jobs(jobs, executor=ev.executor, workers=ev.workers,
-                           ray_address=ev.ray_address, on_done=lambda _job: bar.advance())
+        try:
+            results = run_jobs(jobs, executor=ev.executor, workers=ev.workers,
+                               ray_address=ev.ray_address, on_done=lambda _job: bar.advance())
+        except CheckpointError as exc:
+            raise StageInputError(str(exc)) from None
     fps = round(p.sim.control_rate_hz)
     for suite in p.suites:
         rollouts = [r for job, rs in zip(jobs, results) if job.suite == suite for r in rs]
@@ -69,7 +73,7 @@ def run(ctx: StageContext) -> None:
         table.to_parquet(ctx.output_path(trials_path(suite)), index=False)
         write_dataset(ctx.output_path(_rollouts_path(suite)), f"bcnav/{suite}_eval_rollouts",
                       fps, ROLLOUT_FEATURES, [rollout_episode(r) for r in rollouts],
-                      provenance={"stage": NAME, "suite": suite})
+                      provenance=stage_provenance(ctx, suite=suite))
         ctx.record(f"{suite}.trials", len(table))
         ctx.record(f"{suite}.success_rate", {
             m: float(g["success"].mean()) for m, g in table.groupby("method", sort=True)})

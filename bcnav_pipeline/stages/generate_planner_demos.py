@@ -16,6 +16,7 @@ from collections import Counter
 
 from bcnav_pipeline.config import Params
 from bcnav_pipeline.data.features import raw_features
+from bcnav_pipeline.data.provenance import stage_provenance
 from bcnav_pipeline.data.writer import write_dataset
 from bcnav_pipeline.demos.planner import DemoJob, outcome_to_episode, run_demo_jobs
 from bcnav_pipeline.pipeline import Stage, StageContext, StageError
@@ -31,7 +32,7 @@ def run(ctx: StageContext) -> None:
     """Planner demonstrations per suite -> datasets/<suite>/planner_raw."""
     p = ctx.params
     gen = p.generate
-    workers = max(1, min(gen.workers, gen.episodes_per_suite))
+    workers = max(1, min(gen.workers, ctx.workers, gen.episodes_per_suite))
     ctx.record_seed("generate", gen.seed)
     ctx.record("workers", workers)
     for suite_name, suite in p.suites.items():
@@ -56,8 +57,8 @@ def run(ctx: StageContext) -> None:
             round(p.sim.control_rate_hz),
             raw_features(p.sim.lidar.num_beams),
             [outcome_to_episode(o) for o in kept],
-            provenance={"stage": NAME, "suite": suite_name, "world": suite.train_world,
-                        "seed": gen.seed, "episodes_requested": len(jobs)},
+            provenance=stage_provenance(ctx, suite=suite_name, world=suite.train_world,
+                                        seed=gen.seed, episodes_requested=len(jobs)),
         )
         ctx.record(f"{suite_name}.world", suite.train_world)
         ctx.record(f"{suite_name}.episodes_requested", len(jobs))

@@ -14,6 +14,7 @@ from pathlib import Path
 
 from bcnav_pipeline.config import Params
 from bcnav_pipeline.data.features import raw_features
+from bcnav_pipeline.data.provenance import stage_provenance
 from bcnav_pipeline.data.writer import write_dataset
 from bcnav_pipeline.demos.jobs import (
     map_jobs,
@@ -118,7 +119,7 @@ def _run(ctx: StageContext) -> None:
             summary = write_dataset(
                 ctx.output_path(f"datasets/{suite_name}/{name}"), f"bcnav/{suite_name}_{name}",
                 fps, features, episodes,
-                provenance={"stage": NAME, "suite": suite_name, "source": p.ingest.source},
+                provenance=stage_provenance(ctx, suite=suite_name, source=p.ingest.source),
             )
             ctx.record(f"{suite_name}.{name}.episodes", summary.num_episodes)
             ctx.record(f"{suite_name}.{name}.frames", summary.num_frames)

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 from bcnav_pipeline.config import Params
 from bcnav_pipeline.data.features import decision_features
+from bcnav_pipeline.data.provenance import stage_provenance
 from bcnav_pipeline.data.reader import read_episodes
 from bcnav_pipeline.data.writer import write_dataset
 from bcnav_pipeline.pipeline import Stage, StageContext, StageInputError
@@ -47,8 +48,8 @@ def run(ctx: StageContext) -> None:
             summary = write_dataset(
                 ctx.output_path(f"datasets/{suite}/{kind}_segments"),
                 f"bcnav/{suite}_{kind}_segments", DECISION_FPS, features, result.episodes,
-                provenance={"stage": NAME, "suite": suite, "kind": kind,
-                            "displacement_m": p.segment.displacement_m},
+                provenance=stage_provenance(ctx, suite=suite, kind=kind,
+                                            displacement_m=p.segment.displacement_m),
             )
             prefix = f"{suite}.{kind}"
             ctx.record(f"{prefix}.episodes", summary.num_episodes)

@@ -108,7 +108,14 @@ def train_method(
     With ``init_checkpoint`` (fine-tuning) the weights, config and dataset stats come from that
     checkpoint (the stats stay those the weights were trained with); otherwise ``config``
     (default: the method's defaults) and stats computed on the training rows are used.
-    Weights are initialised after ``torch.manual_seed(settings.seed)``.
+    Weights are initialised after ``torch.manual_seed(settings.seed)``; the optimizer starts
+    fresh (a fine-tuning run does not inherit the pretraining Adam moments).
+
+    Resuming (``resume=True``): if ``out_dir`` already holds a checkpoint of ``method`` with a
+    training state, ``log.csv`` and the same batch size, learning rate, seed and per-epoch cap,
+    training continues after its last saved epoch (``settings.epochs`` may be larger than
+    before) and ends with exactly the weights of an uninterrupted run. The caller must pass
+    the same data; that is not checked.
     """
     out_dir = Path(out_dir)
     spec = get_method(method)
