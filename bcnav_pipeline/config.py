@@ -150,10 +150,6 @@ class LocalPlannerParams(_Section):
         "0.005 makes a lethal-adjacent arc (252) weigh like 1.26 m of goal distance."
     )
     heading_bias: float = Field(0.3, ge=0, description="Weight of heading error.")
-    speed_bias: float = Field(
-        0.1, ge=0, description="Reward per m/s of forward speed [1/(m/s)]: keeps the robot "
-        "moving through intermediate waypoints instead of stopping at each one."
-    )
     footprint_padding_m: float = Field(
         0.03, ge=0, description="Clearance kept beyond the footprint's covering circles [m]."
     )

@@ -115,3 +115,21 @@ def test_failed_episodes_are_dropped_and_counted(tmp_path, monkeypatch):
     seeds = [ep.metadata.seed for ep in read_episodes(dataset_dir(tmp_path))]
     assert 4 not in seeds and seeds == sorted(seeds)
     assert len(seeds) == records["simple.episodes_kept"]
+
+
+def test_every_suite_gets_its_own_dataset_from_one_pool(tmp_path):
+    params = Params(suites={
+        "a": SuiteParams(train_world="simple_train", test_world="simple_test"),
+        "b": SuiteParams(train_world="simple_test", test_world="simple_train"),
+    })
+    params.generate.episodes_per_suite = 2
+    params.generate.workers = 2
+    run_stage(Project(root=tmp_path, params=params, registry=Registry([stage.STAGE])),
+              stage.NAME)
+    records = run_json(tmp_path)["records"]
+    for suite, world in (("a", "simple_train"), ("b", "simple_test")):
+        episodes = read_episodes(tmp_path / "datasets" / suite / "planner_raw")
+        assert {ep.metadata.world for ep in episodes} == {world}
+        assert [ep.metadata.seed for ep in episodes] == [0, 1][: len(episodes)]
+        assert records[f"{suite}.episodes_requested"] == 2
+        assert records[f"{suite}.world"] == world

@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import logging
 import math
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any, Literal, Protocol
 
@@ -327,29 +328,34 @@ def run_demo_job(job: DemoJob) -> DemoOutcome:
                        failure, time.perf_counter() - t0)
 
 
-def run_demo_jobs(
-    jobs: list[DemoJob],
-    workers: int,
-    on_done: Any = None,
-) -> list[DemoOutcome]:
-    """Run ``jobs`` on ``workers`` processes (in this process for 1) and return the outcomes
-    in job order; ``on_done(outcome)`` is called as each finishes (progress bars)."""
-    outcomes: list[DemoOutcome] = []
+def iter_demo_jobs(jobs: list[DemoJob], workers: int) -> Iterator[DemoOutcome]:
+    """Run ``jobs`` on ``workers`` processes (in this process for 1) and yield the outcomes in
+    job order, each as soon as it and all before it are done (the caller can write one suite
+    while the pool works on the next)."""
     if workers <= 1 or len(jobs) <= 1:
         for job in jobs:
-            outcomes.append(run_demo_job(job))
-            if on_done is not None:
-                on_done(outcomes[-1])
-        return outcomes
+            yield run_demo_job(job)
+        return
     import multiprocessing as mp
     from concurrent.futures import ProcessPoolExecutor
 
     with ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("spawn")) as pool:
-        for outcome in pool.map(run_demo_job, jobs, chunksize=1):
-            outcomes.append(outcome)
-            if on_done is not None:
-                on_done(outcome)
-    return sorted(outcomes, key=lambda o: o.job_index)
+        yield from pool.map(run_demo_job, jobs, chunksize=1)
+
+
+def run_demo_jobs(
+    jobs: list[DemoJob],
+    workers: int,
+    on_done: Callable[[DemoOutcome], None] | None = None,
+) -> list[DemoOutcome]:
+    """All outcomes of :func:`iter_demo_jobs`, in job order; ``on_done(outcome)`` is called as
+    each arrives (progress bars)."""
+    outcomes = []
+    for outcome in iter_demo_jobs(jobs, workers):
+        outcomes.append(outcome)
+        if on_done is not None:
+            on_done(outcome)
+    return outcomes
 
 
 def outcome_to_episode(outcome: DemoOutcome) -> Episode:

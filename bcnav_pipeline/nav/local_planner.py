@@ -7,11 +7,11 @@ the ones whose footprint (covering circles, :class:`~bcnav_pipeline.nav.footprin
 comes closer to an obstacle than ``circle_radius + footprint_padding_m``, and picks the lowest
 score::
 
-    path_distance_bias * max(closest goal distance on the arc, goal_tolerance_m)  [m]
+    path_distance_bias * min(goal distance at the end of the arc,
+                             closest goal distance on the arc + goal_tolerance_m)  [m]
   + heading_bias       * |heading error at the end|            [rad]
   + obstacle_cost_bias * max costmap cost along the arc        [0..252]
                          less the cost of the robot's cell (clipped at 0)
-  - speed_bias         * v                                     [m/s]
 
 The goal distance is, as in base_local_planner's goal map, the cost-to-go of a small grid
 Dijkstra from the waypoint over a window around robot and waypoint (built once per waypoint on
@@ -193,9 +193,10 @@ class DWAPlanner:
         ax, ay = tx[:, 1:], ty[:, 1:]  # the arcs without the current pose
         euclid = np.hypot(goal[0] - ax, goal[1] - ay)
         goal_dist = self._goal_distance_m(pose, goal, ax, ay, euclid)
-        # The goal term is the closest approach along the arc, floored at the tolerance: every
-        # arc that reaches the waypoint scores alike, and the speed term then keeps the robot
-        # moving through it (no stop-and-go at each intermediate waypoint).
+        # The closest approach along the arc counts too (plus the tolerance), so slowing down
+        # near the waypoint is not penalised for the overshoot of a constant-velocity rollout.
+        # Ending *at* the waypoint scores best: like DWA approaching a goal, the robot slows
+        # down towards each waypoint (measured: ~0.55 m/s mean speed on urban_train).
         along = euclid.min(axis=1)
         bearing = np.arctan2(goal[1] - ty[:, -1], goal[0] - tx[:, -1]) - th[:, -1]
         heading_err = np.abs(np.arctan2(np.sin(bearing), np.cos(bearing)))
@@ -207,10 +208,10 @@ class DWAPlanner:
         arc_cost = cm.cost_table[centre_idx]
         obstacle = (arc_cost.max(axis=1) - arc_cost[0, 0]).astype(np.float64)
         score = (
-            p.path_distance_bias * np.maximum(goal_dist.min(axis=1), p.goal_tolerance_m)
+            p.path_distance_bias
+            * np.minimum(goal_dist[:, -1], goal_dist.min(axis=1) + p.goal_tolerance_m)
             + p.heading_bias * heading_err
             + p.obstacle_cost_bias * obstacle
-            - p.speed_bias * v
         )
         moving = (np.abs(v) >= _STUCK_SPEED) | (np.abs(w) >= _STUCK_SPEED)
         for threshold in thresholds:

@@ -5,7 +5,6 @@ from __future__ import annotations
 import torch
 from torch import nn
 
-
 _BITS_PER_WORD = 62
 _BIT_SHIFTS = torch.arange(_BITS_PER_WORD, dtype=torch.int64)
 

@@ -11,6 +11,7 @@ number of workers.
 
 from __future__ import annotations
 
+import itertools
 import time
 from collections import Counter
 
@@ -18,7 +19,7 @@ from bcnav_pipeline.config import Params
 from bcnav_pipeline.data.features import raw_features
 from bcnav_pipeline.data.provenance import stage_provenance
 from bcnav_pipeline.data.writer import write_dataset
-from bcnav_pipeline.demos.planner import DemoJob, outcome_to_episode, run_demo_jobs
+from bcnav_pipeline.demos.planner import DemoJob, DemoOutcome, iter_demo_jobs, outcome_to_episode
 from bcnav_pipeline.pipeline import Stage, StageContext, StageError
 
 NAME = "generate_planner_demos"
@@ -32,43 +33,57 @@ def run(ctx: StageContext) -> None:
     """Planner demonstrations per suite -> datasets/<suite>/planner_raw."""
     p = ctx.params
     gen = p.generate
-    workers = max(1, min(gen.workers, ctx.workers, gen.episodes_per_suite))
+    n = gen.episodes_per_suite
+    workers = max(1, min(gen.workers, ctx.workers, n * len(p.suites)))
     ctx.record_seed("generate", gen.seed)
     ctx.record("workers", workers)
-    for suite_name, suite in p.suites.items():
-        jobs = [
-            DemoJob(world=suite.train_world, episode_index=k, seed=gen.seed + k, params=p)
-            for k in range(gen.episodes_per_suite)
-        ]
-        t0 = time.perf_counter()
-        with ctx.progress(f"{suite_name}: planner demos", total=len(jobs)) as bar:
-            outcomes = run_demo_jobs(jobs, workers, on_done=lambda _o: bar.advance())
-        seconds = time.perf_counter() - t0
-        kept = [o for o in outcomes if o.success]
-        dropped = Counter(o.failure for o in outcomes if not o.success)
-        if not kept:
-            raise StageError(
-                f"{suite_name}: all {len(jobs)} planner demonstrations in {suite.train_world} "
-                f"failed ({dict(dropped)})"
-            )
-        summary = write_dataset(
-            ctx.output_path(f"datasets/{suite_name}/planner_raw"),
-            f"bcnav/{suite_name}_planner_raw",
-            round(p.sim.control_rate_hz),
-            raw_features(p.sim.lidar.num_beams),
-            [outcome_to_episode(o) for o in kept],
-            provenance=stage_provenance(ctx, suite=suite_name, world=suite.train_world,
-                                        seed=gen.seed, episodes_requested=len(jobs)),
+    # One pool for all suites, outcomes in job order: a suite is written (here, in the main
+    # process) while the workers already run the next suite's episodes.
+    jobs = [
+        DemoJob(world=suite.train_world, episode_index=k, seed=gen.seed + k, params=p)
+        for suite in p.suites.values()
+        for k in range(n)
+    ]
+    outcomes = iter_demo_jobs(jobs, workers)
+    t0 = time.perf_counter()
+    with ctx.progress("planner demos", total=len(jobs)) as bar:
+        for suite_name, suite in p.suites.items():
+            done = []
+            for outcome in itertools.islice(outcomes, n):
+                done.append(outcome)
+                bar.advance()
+            _write_suite(ctx, suite_name, suite.train_world, done, time.perf_counter() - t0)
+            t0 = time.perf_counter()
+
+
+def _write_suite(ctx: StageContext, suite_name: str, world: str, outcomes: list[DemoOutcome],
+                 seconds: float) -> None:
+    p = ctx.params
+    kept = [o for o in outcomes if o.success]
+    dropped = Counter(o.failure for o in outcomes if not o.success)
+    if not kept:
+        raise StageError(
+            f"{suite_name}: all {len(outcomes)} planner demonstrations in {world} failed "
+            f"({dict(dropped)})"
         )
-        ctx.record(f"{suite_name}.world", suite.train_world)
-        ctx.record(f"{suite_name}.episodes_requested", len(jobs))
-        ctx.record(f"{suite_name}.episodes_kept", len(kept))
-        ctx.record(f"{suite_name}.episodes_dropped", len(jobs) - len(kept))
-        ctx.record(f"{suite_name}.dropped", dict(sorted(dropped.items())))
-        ctx.record(f"{suite_name}.dropped_seeds", [o.seed for o in outcomes if not o.success])
-        ctx.record(f"{suite_name}.frames", summary.num_frames)
-        ctx.record(f"{suite_name}.generate_s", round(seconds, 3))
-        ctx.record(f"{suite_name}.episodes_per_s", round(len(jobs) / seconds, 3))
+    summary = write_dataset(
+        ctx.output_path(f"datasets/{suite_name}/planner_raw"),
+        f"bcnav/{suite_name}_planner_raw",
+        round(p.sim.control_rate_hz),
+        raw_features(p.sim.lidar.num_beams),
+        [outcome_to_episode(o) for o in kept],
+        provenance=stage_provenance(ctx, suite=suite_name, world=world, seed=p.generate.seed,
+                                    episodes_requested=len(outcomes)),
+    )
+    ctx.record(f"{suite_name}.world", world)
+    ctx.record(f"{suite_name}.episodes_requested", len(outcomes))
+    ctx.record(f"{suite_name}.episodes_kept", len(kept))
+    ctx.record(f"{suite_name}.episodes_dropped", len(outcomes) - len(kept))
+    ctx.record(f"{suite_name}.dropped", dict(sorted(dropped.items())))
+    ctx.record(f"{suite_name}.dropped_seeds", [o.seed for o in outcomes if not o.success])
+    ctx.record(f"{suite_name}.frames", summary.num_frames)
+    ctx.record(f"{suite_name}.generate_s", round(seconds, 3))
+    ctx.record(f"{suite_name}.write_s", round(summary.write_seconds, 3))
 
 
 STAGE = Stage(
