@@ -16,7 +16,9 @@ stages:
     - sim
     - actions
     - nav
-    - generate
+    - generate.episodes_per_suite
+    - generate.min_start_goal_distance_m
+    - generate.seed
     outs:
     - datasets/simple/planner_raw
     - datasets/urban/planner_raw

@@ -177,6 +177,11 @@ class NavParams(_Section):
     local: LocalPlannerParams = Field(default_factory=LocalPlannerParams)
     global_planner: GlobalPlannerParams = Field(default_factory=GlobalPlannerParams)
     lookahead_m: float = Field(2.0, gt=0, description="Sub-goal distance along the plan [m].")
+    waypoint_pass_through_m: float = Field(
+        1.5, ge=0, description="The planner demonstrator's local planner aims this far beyond "
+        "each waypoint and counts it reached when passed within 0.5 m, so the robot keeps its "
+        "speed between decisions [m]; 0 stops at every waypoint (plain DWA goal approach)."
+    )
     goal_tolerance_m: float = Field(0.8, gt=0, description="Goal reached within [m].")
     max_decisions: int = Field(100, ge=1, description="Decision budget per episode.")
 

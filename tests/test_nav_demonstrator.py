@@ -19,7 +19,7 @@ from bcnav_pipeline.constants import (
     OBS_STATE,
     WAYPOINT_CLASS,
 )
-from bcnav_pipeline.demos.planner import choose_class, run_planner_demo
+from bcnav_pipeline.demos.planner import choose_class, run_planner_demo, waypoint_is_free
 from bcnav_pipeline.nav.sampling import SamplingError, sample_start_goal
 from bcnav_pipeline.nav.stack import NavStack
 from bcnav_pipeline.worlds.model import Obstacle, SpawnRegion, World
@@ -114,16 +114,14 @@ def test_demo_reaches_the_goal_through_the_door_and_records_every_frame():
 
 def test_choose_class_substitutes_a_waypoint_inside_an_obstacle():
     p, stack = _stack()
-    pose = np.array([3.7, 2.0, 0.0])  # facing the wall at x = 5, 1.3 m ahead
-    subgoal = np.array([6.0, 2.0])  # straight through the wall
+    pose = np.array([2.5, 2.5, math.pi / 2])  # facing the blue box, 2 m ahead
+    subgoal = np.array([2.5, 5.0])  # straight through the box
     nearest = nearest_class_world(subgoal, pose, p.actions)
     assert nearest == 4
     cls, reported_nearest = choose_class(stack, pose, subgoal, p.actions)
     assert reported_nearest == 4 and cls != 4
     def free(c: int) -> bool:
-        wp = class_to_world_waypoint(c, pose, p.actions)
-        heading = math.atan2(wp[1] - pose[1], wp[0] - pose[0])
-        return stack.local_planner.is_pose_free(np.array([wp[0], wp[1], heading]))
+        return waypoint_is_free(stack, class_to_world_waypoint(c, pose, p.actions))
 
     assert not free(4) and free(cls)
     assert abs(cls - 4) == min(abs(c - 4) for c in range(9) if free(c))

@@ -170,3 +170,26 @@ def test_nav_stack_keeps_the_global_plan_where_the_footprint_fits():
     path = stack.global_planner.plan(np.array([2.0, 1.0]), np.array([8.0, 1.0]))
     clearance = stack.costmap.clearance_at(path[1:-1])
     assert clearance.min() >= stack.local_planner.required_clearance_m
+
+
+def test_pass_through_waypoint_is_crossed_at_speed():
+    p = Params()
+    dwa = NavStack.build(DOOR_WORLD, p.nav, p.sim).local_planner
+    results = {}
+    for beyond_m in (0.0, 1.5):
+        dwa.reset()
+        poses, speeds = [np.array([1.0, 1.5, 0.0])], []
+
+        def step(v, w, poses=poses, speeds=speeds):
+            speeds.append(v)
+            poses.append(unicycle(poses[-1], v, w))
+            return poses[-1], False
+
+        result = drive_to_waypoint(dwa, np.array([3.0, 1.5]), poses[0], (0.5, 0.0), step,
+                                   pass_through_m=beyond_m)
+        results[beyond_m] = (result, speeds)
+    stop_result, stop_speeds = results[0.0]
+    pass_result, pass_speeds = results[1.5]
+    assert stop_result.outcome == pass_result.outcome == "reached"
+    assert pass_speeds[-1] > 0.8 > stop_speeds[-1]  # no braking for an intermediate waypoint
+    assert len(pass_speeds) < len(stop_speeds)

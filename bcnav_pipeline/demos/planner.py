@@ -8,10 +8,13 @@ At each *decision* the demonstrator
    ``nav.lookahead_m`` (2.0 m) from the robot (the goal itself when it is nearer);
 3. picks the waypoint class nearest, by direction, to that sub-goal. The class waypoint may lie
    in inflated space (it is 2 m away on a fixed arc, not on the plan): then the nearest class,
-   by angle, whose waypoint pose the footprint can occupy is used instead (counted in
+   by angle, whose waypoint the footprint can occupy is used instead (counted in
    ``substitutions``); a class whose waypoint just blocked the robot is skipped once;
 4. lets the DWA local planner drive to that waypoint at the control rate, recording every
-   control frame (state, commanded ``(v, omega)``, active class),
+   control frame (state, commanded ``(v, omega)``, active class); with
+   ``nav.waypoint_pass_through_m`` > 0 (default) the robot drives *through* the waypoint
+   without braking for it (it counts as reached when passed within 0.5 m), so decisions
+   follow each other at speed instead of stop-and-go,
 
 until the goal is within ``nav.goal_tolerance_m`` (success), a collision,
 ``nav.max_decisions`` decisions, or :data:`MAX_BLOCKED_IN_PLACE` blocked decisions in a row
@@ -106,8 +109,8 @@ def choose_class(
 ) -> tuple[int, int]:
     """``(class, nearest)``: the class to execute and the class nearest to the sub-goal.
 
-    They differ when the nearest class's waypoint pose (heading from the robot towards it) is
-    not free for the footprint, or is in ``skip``: then the nearest free class by angle is
+    They differ when the nearest class's waypoint is not free for the footprint
+    (:func:`waypoint_is_free`), or is in ``skip``: then the nearest free class by angle is
     used; with no free class at all, the nearest one is kept.
     """
     nearest = nearest_class_world(subgoal_xy_m, pose, actions)
@@ -116,11 +119,22 @@ def choose_class(
     for cls in (int(c) for c in order):
         if cls in skip:
             continue
-        wp = class_to_world_waypoint(cls, pose, actions)
-        heading = math.atan2(wp[1] - pose[1], wp[0] - pose[0])
-        if stack.local_planner.is_pose_free(np.array([wp[0], wp[1], heading])):
+        if waypoint_is_free(stack, class_to_world_waypoint(cls, pose, actions)):
             return cls, nearest
     return nearest, nearest
+
+
+_HEADINGS_RAD = np.linspace(-math.pi, math.pi, 16, endpoint=False)
+
+
+def waypoint_is_free(stack: NavStack, waypoint_xy_m: np.ndarray) -> bool:
+    """True when the footprint fits at ``waypoint_xy_m`` with at least one of 16 headings
+    (the robot may arrive there at any heading; e.g. one 0.6 m from a wall fits parallel to
+    it but not facing it)."""
+    poses = np.column_stack([np.full(len(_HEADINGS_RAD), waypoint_xy_m[0]),
+                             np.full(len(_HEADINGS_RAD), waypoint_xy_m[1]), _HEADINGS_RAD])
+    planner = stack.local_planner
+    return bool((planner.footprint_clearance_m(poses) >= planner.required_clearance_m).any())
 
 
 class _Recorder:
@@ -212,7 +226,8 @@ def run_planner_demo(
             return _pose_array(stepped.pose), bool(stepped.collided)
 
         result = drive_to_waypoint(
-            stack.local_planner, waypoint, pose, velocity, step, stop=at_goal
+            stack.local_planner, waypoint, pose, velocity, step, stop=at_goal,
+            pass_through_m=nav.waypoint_pass_through_m,
         )
         waypoint_outcomes[result.outcome] = waypoint_outcomes.get(result.outcome, 0) + 1
         pose, velocity = result.pose, result.velocity

@@ -17,7 +17,9 @@ The goal distance is, as in base_local_planner's goal map, the cost-to-go of a s
 Dijkstra from the waypoint over a window around robot and waypoint (built once per waypoint on
 the planning costmap), so arcs are not drawn into dead ends behind corners; without a
 ``goal_costmap`` it is Euclidean. All trajectories are scored at once in numpy (the hot path of
-generation and evaluation: ~1,300 ticks/s on the 2-core development machine under load).
+generation and evaluation: ~1,600-3,200 ticks/s on the 2-core development machine, depending
+on its load). ``command(..., pass_through_m=...)`` scores against a point beyond an
+intermediate waypoint so the robot does not brake for it.
 
 :func:`drive_to_waypoint` runs the planner against any ``step(v, omega) -> (pose, collided)``
 callback (the simulator) and reports ``reached`` / ``blocked`` / ``timed_out`` / ``collided``
@@ -34,7 +36,7 @@ from typing import Literal
 import numpy as np
 
 from bcnav_pipeline.config import LocalPlannerParams, RobotParams
-from bcnav_pipeline.nav.costmap import Costmap
+from bcnav_pipeline.nav.costmap import INSCRIBED, Costmap
 from bcnav_pipeline.nav.footprint import Footprint
 from bcnav_pipeline.nav.global_planner import GlobalPlanner
 
@@ -45,6 +47,7 @@ _ROLLOUT_DT_S = 0.1
 _STUCK_SPEED = 1e-3
 _GOAL_MAP_MARGIN_M = 2.0
 _PROGRESS_M = 0.05
+_PASS_RADIUS_M = 0.5
 
 
 @dataclass(frozen=True)
@@ -73,6 +76,8 @@ class DWAPlanner:
         self.cost_weight = cost_weight
         self._goal_map: GlobalPlanner | None = None
         self._goal_map_for: tuple[float, float] | None = None
+        self._pass_through_for: tuple[float, float] | None = None
+        self._pass_through = np.zeros(2)
         self.params = params
         self.robot = robot
         self.control_dt_s = control_dt_s
@@ -122,6 +127,7 @@ class DWAPlanner:
         episode's own inputs, whatever ran before in this process)."""
         self._goal_map = None
         self._goal_map_for = None
+        self._pass_through_for = None
 
     # -- goal distance ----------------------------------------------------------------------
 
@@ -150,17 +156,43 @@ class DWAPlanner:
         # Unreachable cells: keep them ordered by Euclidean distance, behind every reachable one.
         return np.where(np.isfinite(pot), pot, 1e3 + euclid)
 
+    def _pass_through_target(
+        self, pose: np.ndarray, waypoint: np.ndarray, dist_m: float, beyond_m: float
+    ) -> np.ndarray:
+        """The scoring target of a pass-through waypoint, fixed per waypoint (so its goal map
+        is built once): ``beyond_m`` past it along the line from where the robot was when the
+        waypoint was first seen, if that point is free, else the waypoint itself."""
+        key = (float(waypoint[0]), float(waypoint[1]))
+        if self._pass_through_for != key:
+            direction = (waypoint - pose[:2]) / max(dist_m, 1e-9)
+            target = waypoint + beyond_m * direction
+            free = self.costmap.cost_at(target) < INSCRIBED
+            self._pass_through_for = key
+            self._pass_through = target if free else waypoint
+        return self._pass_through
+
     # -- control ----------------------------------------------------------------------------
 
     def command(
-        self, pose: np.ndarray, velocity: tuple[float, float], waypoint_xy_m: np.ndarray
+        self,
+        pose: np.ndarray,
+        velocity: tuple[float, float],
+        waypoint_xy_m: np.ndarray,
+        pass_through_m: float = 0.0,
     ) -> LocalCommand:
         """Velocities for this tick towards ``waypoint_xy_m``; ``reached`` within
-        ``goal_tolerance_m`` (zero command), ``blocked`` when no admissible motion remains."""
+        ``goal_tolerance_m`` (zero command), ``blocked`` when no admissible motion remains.
+
+        ``pass_through_m`` > 0 treats the waypoint as intermediate: the arcs are scored against
+        a point that far beyond it (on the line from the robot through it, when that point is
+        free), so the robot does not brake for it; ``reached`` still refers to the waypoint."""
         pose = np.asarray(pose, dtype=np.float64)
         goal = np.asarray(waypoint_xy_m, dtype=np.float64)[:2]
-        if math.hypot(goal[0] - pose[0], goal[1] - pose[1]) <= self.params.goal_tolerance_m:
+        dist_m = math.hypot(goal[0] - pose[0], goal[1] - pose[1])
+        if dist_m <= self.params.goal_tolerance_m:
             return LocalCommand(0.0, 0.0, "reached")
+        if pass_through_m > 0:
+            goal = self._pass_through_target(pose, goal, dist_m, pass_through_m)
         v, w = self._window(*velocity)
         x0, y0, th0 = float(pose[0]), float(pose[1]), float(pose[2])
         # Constant-velocity arcs, (S, K); sin/cos of the headings serve the footprint too.
@@ -243,6 +275,7 @@ def drive_to_waypoint(
     step: StepFn,
     stop: Callable[[np.ndarray], bool] | None = None,
     blocked_patience_ticks: int = 5,
+    pass_through_m: float = 0.0,
 ) -> FollowResult:
     """Drive with ``planner`` until the waypoint is reached, the robot is blocked for
     ``blocked_patience_ticks`` consecutive ticks or makes no progress towards the waypoint for
@@ -258,15 +291,21 @@ def drive_to_waypoint(
     patience_ticks = math.ceil(planner.params.progress_timeout_s / planner.control_dt_s)
     blocked = 0
     best_m, best_tick = math.inf, 0
+    closest_m = math.inf
     for tick in range(max_ticks):
         if stop is not None and stop(pose):
             return FollowResult("stopped", pose, velocity, tick)
         dist_m = math.hypot(goal[0] - pose[0], goal[1] - pose[1])
+        if pass_through_m > 0 and closest_m <= _PASS_RADIUS_M and dist_m > closest_m + 0.01:
+            # a pass-through waypoint counts as reached once the robot, having come within
+            # _PASS_RADIUS_M, moves away from it again
+            return FollowResult("reached", pose, velocity, tick)
+        closest_m = min(closest_m, dist_m)
         if dist_m < best_m - _PROGRESS_M:
             best_m, best_tick = dist_m, tick
         elif tick - best_tick >= patience_ticks:
             return FollowResult("blocked", pose, velocity, tick)
-        cmd = planner.command(pose, velocity, waypoint_xy_m)
+        cmd = planner.command(pose, velocity, waypoint_xy_m, pass_through_m)
         if cmd.status == "reached":
             return FollowResult("reached", pose, velocity, tick)
         if cmd.status == "blocked":

@@ -88,7 +88,9 @@ def _write_suite(ctx: StageContext, suite_name: str, world: str, outcomes: list[
 
 STAGE = Stage(
     name=NAME,
-    params=("suites", "sim", "actions", "nav", "generate"),
+    # generate.workers is left out on purpose: the data do not depend on it.
+    params=("suites", "sim", "actions", "nav", "generate.episodes_per_suite",
+            "generate.min_start_goal_distance_m", "generate.seed"),
     inputs=lambda p: [],
     outputs=_outputs,
     code=("bcnav_pipeline.sim", "bcnav_pipeline.nav", "bcnav_pipeline.demos.planner",
