@@ -55,9 +55,15 @@ nav:
     goal_tolerance_m: 0.25
     timeout_s: 15.0
     path_distance_bias: 1.0
-    obstacle_cost_bias: 0.02
+    obstacle_cost_bias: 0.005
     heading_bias: 0.3
+    footprint_padding_m: 0.03
+    progress_timeout_s: 3.0
+  global_planner:
+    resolution_m: 0.1
+    cost_weight: 3.0
   lookahead_m: 2.0
+  waypoint_pass_through_m: 1.5
   goal_tolerance_m: 0.8
   max_decisions: 100
 generate:

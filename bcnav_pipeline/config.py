@@ -173,9 +173,11 @@ class GlobalPlannerParams(_Section):
 class NavParams(_Section):
     """The move_base-like stack (nav/)."""
 
-    costmap: CostmapParams = Field(default_factory=CostmapParams)
-    local: LocalPlannerParams = Field(default_factory=LocalPlannerParams)
-    global_planner: GlobalPlannerParams = Field(default_factory=GlobalPlannerParams)
+    costmap: CostmapParams = Field(default_factory=CostmapParams, description="Costmap and inflation.")
+    local: LocalPlannerParams = Field(default_factory=LocalPlannerParams, description="DWA local planner.")
+    global_planner: GlobalPlannerParams = Field(
+        default_factory=GlobalPlannerParams, description="Cost-aware global planner on the costmap."
+    )
     lookahead_m: float = Field(2.0, gt=0, description="Sub-goal distance along the plan [m].")
     waypoint_pass_through_m: float = Field(
         1.5, ge=0, description="The planner demonstrator's local planner aims this far beyond "
@@ -242,7 +244,9 @@ class IngestParams(_Section):
     )
     max_speed_mps: float = Field(2.0, gt=0, description="Faster recordings are rejected [m/s].")
     max_jump_m: float = Field(0.5, gt=0, description="Larger pose jumps are teleports [m].")
-    scripted: ScriptedHumanParams = Field(default_factory=ScriptedHumanParams)
+    scripted: ScriptedHumanParams = Field(
+        default_factory=ScriptedHumanParams, description="The scripted human stand-in."
+    )
 
 
 class SegmentParams(_Section):
@@ -286,8 +290,12 @@ class TrainParams(_Section):
         description="Methods to train.",
     )
     seeds: list[int] = Field(default_factory=lambda: [0], description="Training seeds.")
-    pretrain: TrainPhaseParams = Field(default_factory=lambda: TrainPhaseParams(epochs=90))
-    finetune: TrainPhaseParams = Field(default_factory=lambda: TrainPhaseParams(epochs=50))
+    pretrain: TrainPhaseParams = Field(
+        default_factory=lambda: TrainPhaseParams(epochs=90), description="Pretraining on planner data (paper: 90 epochs)."
+    )
+    finetune: TrainPhaseParams = Field(
+        default_factory=lambda: TrainPhaseParams(epochs=50), description="Fine-tuning on human data (paper: 50 epochs)."
+    )
     num_threads: int = Field(1, ge=1, description="torch intra-op threads per process.")
     workers: int = Field(
         2, ge=1, description="Processes training independent (suite, method, seed) runs at once."
