@@ -59,13 +59,15 @@ if [ ! -f "$stamp" ] || [ "$(cat "$stamp")" != "$digest" ] || ! "$venv/bin/pytho
   echo "$digest" > "$stamp"
 fi
 
-if [ "$want_test" = 1 ] && ! command -v chromium >/dev/null 2>&1; then
+# Debian packages the tests use: chromium + chromedriver (the report's browser test), Xvfb (the
+# teleop GUI test). Missing ones make those tests skip with the reason.
+if [ "$want_test" = 1 ] && { ! command -v chromium >/dev/null 2>&1 || ! command -v chromedriver >/dev/null 2>&1 || ! command -v Xvfb >/dev/null 2>&1; }; then
   if [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then
-    echo "setup.sh: installing Debian chromium + chromium-driver for the report's browser test"
-    (apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium chromium-driver >/dev/null) \
-      || echo "setup.sh: could not install chromium; the browser test will be skipped" >&2
+    echo "setup.sh: installing Debian chromium, chromium-driver and xvfb for the browser and GUI tests"
+    (apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium chromium-driver xvfb >/dev/null) \
+      || echo "setup.sh: could not install them; the browser and GUI tests will be skipped" >&2
   else
-    echo "setup.sh: chromium not found and cannot be installed here; the browser test will be skipped" >&2
+    echo "setup.sh: chromium/chromedriver/Xvfb missing and not installable here; those tests will be skipped" >&2
   fi
 fi
 echo "setup.sh: ready ($("$venv/bin/python" --version))"

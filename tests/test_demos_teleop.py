@@ -6,6 +6,10 @@ from __future__ import annotations
 import json
 import math
 import os
+import shutil
+import subprocess
+import time
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -156,8 +160,32 @@ def test_cli_layout_explains_the_folders():
     assert result.exit_code == 0 and "<world>/<task_id>/<name>.csv" in result.output
 
 
-@pytest.mark.skipif(not os.environ.get("DISPLAY"), reason="needs a display (e.g. xvfb-run)")
-def test_gui_viewer_opens_and_follows_the_robot():
+@pytest.fixture
+def display(monkeypatch):
+    """The current X display, else a private Xvfb started for this test."""
+    if os.environ.get("DISPLAY"):
+        yield os.environ["DISPLAY"]
+        return
+    if shutil.which("Xvfb") is None:
+        pytest.skip("needs a display: no DISPLAY and no Xvfb (apt-get install xvfb)")
+    number = 90 + os.getpid() % 500
+    server = subprocess.Popen(["Xvfb", f":{number}", "-screen", "0", "1024x768x24", "-nolisten", "tcp"],
+                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    deadline = time.monotonic() + 20
+    while not Path(f"/tmp/.X11-unix/X{number}").exists():
+        if server.poll() is not None or time.monotonic() > deadline:
+            server.kill()
+            pytest.skip("Xvfb did not start")
+        time.sleep(0.05)
+    monkeypatch.setenv("DISPLAY", f":{number}")
+    try:
+        yield f":{number}"
+    finally:
+        server.terminate()
+        server.wait(timeout=10)
+
+
+def test_gui_viewer_opens_and_follows_the_robot(display):
     from bcnav_pipeline.sim.teleop_gui import PybulletViewer
     from bcnav_pipeline.worlds.loader import load_world
 

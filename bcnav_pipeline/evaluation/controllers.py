@@ -82,7 +82,7 @@ class PolicyChooser:
         import torch
 
         policy = self.policy
-        with torch.no_grad():
+        with torch.inference_mode():  # (~10-20 % cheaper than no_grad for this small model)
             out = policy.model(*policy.processor.inputs(stacked_columns(stacked)))
         return out.reshape(-1).numpy()
 

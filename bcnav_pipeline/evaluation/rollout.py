@@ -22,7 +22,7 @@ from typing import Any
 
 import numpy as np
 
-from bcnav_pipeline.actions import class_to_world_waypoint
+from bcnav_pipeline.actions import robot_to_world, robot_waypoints
 from bcnav_pipeline.config import ActionParams, EvaluateParams, FeatureParams
 from bcnav_pipeline.evaluation.controllers import VelocityController, WaypointChooser
 from bcnav_pipeline.features import State, StateStack, goal_features
@@ -156,6 +156,8 @@ def run_waypoint_trial(
 
     collided = False
     decisions = 0
+    # the L robot-frame waypoints once per trial (class_to_world_waypoint rebuilds them per call)
+    robot_wps = robot_waypoints(settings.actions)
     while decisions < settings.max_decisions and not at_goal(pose):
         scan = sim.scan(lidar_noise_std_m=settings.lidar_noise_std_m, rng=noise_rng)
         bearing, distance = goal_features(pose, goal)
@@ -163,7 +165,9 @@ def run_waypoint_trial(
         cls = int(chooser.choose(stacked, pose, goal))
         classes.append(cls)
         decisions += 1
-        waypoint = class_to_world_waypoint(cls, pose, settings.actions)
+        if not 0 <= cls < len(robot_wps):
+            raise ValueError(f"waypoint class {cls} outside 0..{len(robot_wps) - 1}")
+        waypoint = robot_to_world(robot_wps[cls], pose)
         result = drive_to_waypoint(stack.local_planner, waypoint, pose, velocity, step,
                                    stop=at_goal)
         pose, velocity = np.asarray(result.pose, dtype=np.float64), result.velocity

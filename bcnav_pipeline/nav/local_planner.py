@@ -16,14 +16,16 @@ score::
 The goal distance is, as in base_local_planner's goal map, the cost-to-go of a small grid
 Dijkstra from the waypoint over a window around robot and waypoint (built once per waypoint on
 the planning costmap), so arcs are not drawn into dead ends behind corners; without a
-``goal_costmap`` it is Euclidean. All trajectories are scored at once in numpy (the hot path of
-generation and evaluation: ~1,600-3,200 ticks/s on the 2-core development machine, depending
-on its load). ``command(..., pass_through_m=...)`` scores against a point beyond an
+``goal_costmap`` it is Euclidean. This is the hot path of generation and evaluation: with numba
+installed each tick runs in one compiled loop (:mod:`bcnav_pipeline.nav.dwa_kernel`: ~25-40 us,
+~8-12x the numpy code; arcs that fall below the clearance threshold are dropped early and the
+headings are computed once per omega sample), else all trajectories are scored at once in numpy
+(~250-450 us); both give bit-identical commands (``use_kernel=False`` forces numpy). ``command(..., pass_through_m=...)`` scores against a point beyond an
 intermediate waypoint so the robot does not brake for it.
 
 :func:`drive_to_waypoint` runs the planner against any ``step(v, omega) -> (pose, collided)``
 callback (the simulator) and reports ``reached`` / ``blocked`` / ``timed_out`` / ``collided``
-/ ``stopped``. Pure numpy, no I/O, no simulator import.
+/ ``stopped``. Numpy (numba optional), no I/O, no simulator import.
 """
 
 from __future__ import annotations
@@ -36,6 +38,7 @@ from typing import Literal
 import numpy as np
 
 from bcnav_pipeline.config import LocalPlannerParams, RobotParams
+from bcnav_pipeline.nav import dwa_kernel
 from bcnav_pipeline.nav.costmap import INSCRIBED, Costmap
 from bcnav_pipeline.nav.footprint import Footprint
 from bcnav_pipeline.nav.global_planner import GlobalPlanner
@@ -70,7 +73,12 @@ class DWAPlanner:
         control_dt_s: float,
         goal_costmap: Costmap | None = None,
         cost_weight: float = 3.0,
+        use_kernel: bool | None = None,
     ) -> None:
+        # use_kernel: score with the numba kernel (None: when numba is installed); False
+        # forces the numpy reference (identical results, ~10x slower).
+        self.use_kernel = dwa_kernel.AVAILABLE if use_kernel is None else (
+            use_kernel and dwa_kernel.AVAILABLE)
         self.costmap = costmap
         self.goal_costmap = goal_costmap
         self.cost_weight = cost_weight
@@ -92,6 +100,11 @@ class DWAPlanner:
         self._lin_grid, self._ang_grid = lin.ravel(), ang.ravel()
         centre = np.flatnonzero(np.abs(self._offsets) < 1e-12)
         self._centre_circle = int(centre[0]) if len(centre) else None
+        self._no_potential = np.full(1, np.inf)
+        self._v_buf = np.empty(len(self._lin_grid))
+        self._kernel_args_for: Costmap | None = None
+        self._kernel_map_args: tuple = ()
+        self._w_buf = np.empty(len(self._lin_grid))
 
     # -- geometry ---------------------------------------------------------------------------
 
@@ -111,13 +124,19 @@ class DWAPlanner:
         """True where the footprint at ``pose`` keeps the required clearance."""
         return bool(self.footprint_clearance_m(pose) >= self.required_clearance_m)
 
-    def _window(self, v_mps: float, omega_radps: float) -> tuple[np.ndarray, np.ndarray]:
-        """The sampled (v, omega) pairs of the dynamic window, each shape (S,)."""
+    def _window_bounds(self, v_mps: float, omega_radps: float
+                       ) -> tuple[float, float, float, float]:
+        """(v_lo, v_hi, omega_lo, omega_hi) of the dynamic window."""
         r, dt = self.robot, self.control_dt_s
         v_lo = max(-r.max_reverse_speed_mps, v_mps - r.max_accel_mps2 * dt)
         v_hi = min(r.max_speed_mps, v_mps + r.max_accel_mps2 * dt)
         w_lo = max(-r.max_yaw_rate_radps, omega_radps - r.max_yaw_accel_radps2 * dt)
         w_hi = min(r.max_yaw_rate_radps, omega_radps + r.max_yaw_accel_radps2 * dt)
+        return v_lo, v_hi, w_lo, w_hi
+
+    def _window(self, v_mps: float, omega_radps: float) -> tuple[np.ndarray, np.ndarray]:
+        """The sampled (v, omega) pairs of the dynamic window, each shape (S,)."""
+        v_lo, v_hi, w_lo, w_hi = self._window_bounds(v_mps, omega_radps)
         v = v_lo + (v_hi - v_lo) * self._lin_grid
         w = (w_lo + w_hi) / 2.0 + (w_hi - w_lo) / 2.0 * self._ang_grid
         return v, w
@@ -141,6 +160,16 @@ class DWAPlanner:
         reachable, else Euclidean."""
         if self.goal_costmap is None:
             return euclid
+        goal_map = self._ensure_goal_map(pose, goal)
+        pot = goal_map.potential_table[goal_map.costmap.flat_index(x, y)]
+        if not np.isfinite(pot).any():
+            return euclid
+        # Unreachable cells: keep them ordered by Euclidean distance, behind every reachable one.
+        return np.where(np.isfinite(pot), pot, 1e3 + euclid)
+
+    def _ensure_goal_map(self, pose: np.ndarray, goal: np.ndarray) -> GlobalPlanner:
+        """The goal map of ``goal`` (built on the first call for a new goal)."""
+        assert self.goal_costmap is not None
         key = (float(goal[0]), float(goal[1]))
         if self._goal_map_for != key:
             lo = np.minimum(pose[:2], goal) - _GOAL_MAP_MARGIN_M
@@ -150,11 +179,7 @@ class DWAPlanner:
             self._goal_map.set_goal(goal)
             self._goal_map_for = key
         assert self._goal_map is not None
-        pot = self._goal_map.potential_table[self._goal_map.costmap.flat_index(x, y)]
-        if not np.isfinite(pot).any():
-            return euclid
-        # Unreachable cells: keep them ordered by Euclidean distance, behind every reachable one.
-        return np.where(np.isfinite(pot), pot, 1e3 + euclid)
+        return self._goal_map
 
     def _pass_through_target(
         self, pose: np.ndarray, waypoint: np.ndarray, dist_m: float, beyond_m: float
@@ -193,6 +218,8 @@ class DWAPlanner:
             return LocalCommand(0.0, 0.0, "reached")
         if pass_through_m > 0:
             goal = self._pass_through_target(pose, goal, dist_m, pass_through_m)
+        if self.use_kernel:
+            return self._command_kernel(pose, goal, velocity)
         v, w = self._window(*velocity)
         x0, y0, th0 = float(pose[0]), float(pose[1]), float(pose[2])
         # Constant-velocity arcs, (S, K); sin/cos of the headings serve the footprint too.
@@ -223,15 +250,18 @@ class DWAPlanner:
             return LocalCommand(0.0, 0.0, "blocked")
         p = self.params
         ax, ay = tx[:, 1:], ty[:, 1:]  # the arcs without the current pose
-        euclid = np.hypot(goal[0] - ax, goal[1] - ay)
+        dx, dy = goal[0] - ax, goal[1] - ay
+        euclid = np.sqrt(dx * dx + dy * dy)  # (not np.hypot: bit-identical to the kernel)
         goal_dist = self._goal_distance_m(pose, goal, ax, ay, euclid)
         # The closest approach along the arc counts too (plus the tolerance), so slowing down
         # near the waypoint is not penalised for the overshoot of a constant-velocity rollout.
         # Ending *at* the waypoint scores best: like DWA approaching a goal, the robot slows
         # down towards each waypoint (measured: ~0.55 m/s mean speed on urban_train).
         along = euclid.min(axis=1)
-        bearing = np.arctan2(goal[1] - ty[:, -1], goal[0] - tx[:, -1]) - th[:, -1]
-        heading_err = np.abs(np.arctan2(np.sin(bearing), np.cos(bearing)))
+        # math.atan2 (libm), not np.arctan2 (SIMD, differs in the last bit), so the numba
+        # kernel, which uses libm too, gives bit-identical scores.
+        bearing = _atan2(goal[1] - ty[:, -1], goal[0] - tx[:, -1]).astype(np.float64) - th[:, -1]
+        heading_err = np.abs(_atan2(np.sin(bearing), np.cos(bearing)).astype(np.float64))
         heading_err = np.where(along <= p.goal_tolerance_m, 0.0, heading_err)
         centre_idx = idx[..., self._centre_circle] if self._centre_circle is not None else (
             cm.flat_index(tx, ty))
@@ -252,6 +282,51 @@ class DWAPlanner:
             if np.isfinite(masked[best]) and moving[best]:
                 return LocalCommand(float(v[best]), float(w[best]), "driving")
         return LocalCommand(0.0, 0.0, "blocked")
+
+
+    def _command_kernel(self, pose: np.ndarray, goal: np.ndarray,
+                        velocity: tuple[float, float]) -> LocalCommand:
+        """:meth:`command`'s scoring in the numba kernel (same result as the numpy code)."""
+        cm = self.costmap
+        if self._kernel_args_for is not cm:  # the per-costmap kernel arguments, once
+            ny, nx = cm.cost.shape
+            self._kernel_map_args = (
+                self._t_s, self._offsets, cm.clearance_table, cm.cost_table,
+                1.0 / cm.resolution_m, float(cm.origin_xy_m[0]), float(cm.origin_xy_m[1]), nx, ny)
+            self._kernel_args_for = cm
+        pot, pinv, pox, poy, pnx, pny = self._no_potential, 1.0, 0.0, 0.0, 0, 0
+        use_pot = self.goal_costmap is not None
+        v, w = self._v_buf, self._w_buf
+        args = (float(pose[0]), float(pose[1]), float(pose[2]), self._lin_grid, self._ang_grid,
+                *self._window_bounds(float(velocity[0]), float(velocity[1])), v, w,
+                *self._kernel_map_args, float(goal[0]), float(goal[1]))
+        p = self.params
+        tail = (self.required_clearance_m, self.footprint.circle_radius_m, p.goal_tolerance_m,
+                p.path_distance_bias, p.heading_bias, p.obstacle_cost_bias,
+                -1 if self._centre_circle is None else self._centre_circle, _STUCK_SPEED,
+                p.angular_samples)
+        if use_pot and self._goal_map_for != (float(goal[0]), float(goal[1])):
+            # Like the numpy code, build a new goal's map only when some arc is admissible
+            # (it depends on the pose it is first built from).
+            probe = dwa_kernel.score_tick(*args, False, pot, pinv, pox, poy, pnx, pny, *tail)
+            if probe == dwa_kernel.BLOCKED:
+                return LocalCommand(0.0, 0.0, "blocked")
+            self._ensure_goal_map(pose, goal)
+        if use_pot:
+            gm = self._goal_map
+            assert gm is not None
+            pot = gm.potential_table
+            pny, pnx = gm.costmap.cost.shape
+            pinv = 1.0 / gm.costmap.resolution_m
+            pox, poy = gm.costmap.origin_xy_m
+        best = dwa_kernel.score_tick(*args, use_pot, pot, pinv, float(pox), float(poy), pnx, pny,
+                                     *tail)
+        if best < 0:
+            return LocalCommand(0.0, 0.0, "blocked")
+        return LocalCommand(float(v[best]), float(w[best]), "driving")
+
+
+_atan2 = np.frompyfunc(math.atan2, 2, 1)
 
 
 @dataclass(frozen=True)

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import contextlib
 import logging
 import math
 from dataclasses import dataclass
@@ -171,6 +170,8 @@ class Simulation:
         self.close()
 
     def __del__(self) -> None:
-        # At interpreter shutdown pybullet may already be gone; never raise from here.
-        with contextlib.suppress(Exception):
+        # At interpreter shutdown pybullet (and contextlib) may already be gone; never raise here.
+        try:
             self.close()
+        except Exception:  # noqa: BLE001
+            pass
