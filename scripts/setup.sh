@@ -41,20 +41,24 @@ if [ ! -x "$venv/bin/python" ] || ! is_py312 "$venv/bin/python"; then
   echo "setup.sh: creating $venv with $python"
   rm -rf "$venv"
   "$python" -m venv "$venv"
-  "$venv/bin/python" -m pip install --quiet --upgrade pip wheel setuptools
+  "$venv/bin/python" -m pip install --quiet --upgrade pip wheel setuptools >"$venv/pip-upgrade.log" 2>&1 \
+    || { cat "$venv/pip-upgrade.log" >&2; exit 1; }
 fi
 
 extras=""
 [ "$want_test" = 1 ] && extras="[test]"
 stamp="$venv/.bcnav-installed${extras:+-test}"
 digest="$(cat pyproject.toml | sha256sum | cut -d' ' -f1)"
-if [ ! -f "$stamp" ] || [ "$(cat "$stamp")" != "$digest" ] || ! "$venv/bin/python" -c 'import bcnav_pipeline' 2>/dev/null; then
+installed_for() { [ -f "$1" ] && [ "$(cat "$1")" = "$digest" ]; }
+# the test install includes the plain one
+if { ! installed_for "$stamp" && ! { [ -z "$extras" ] && installed_for "$venv/.bcnav-installed-test"; }; } \
+   || ! "$venv/bin/python" -c 'import bcnav_pipeline' 2>/dev/null; then
   echo "setup.sh: installing bcnav$extras (pybullet builds from source on Python 3.12 the first time: ~7 min)"
   log="$venv/pip-install.log"
   if ! "$venv/bin/python" -m pip install -e ".$extras" >"$log" 2>&1; then
     tail -n 30 "$log" >&2; echo "setup.sh: pip install failed; full log in $log" >&2; exit 1
   fi
-  "$venv/bin/python" -c 'import bcnav_pipeline, pybullet, lerobot, torch' >/dev/null \
+  "$venv/bin/python" -c 'import bcnav_pipeline, pybullet, lerobot, torch' >/dev/null 2>&1 \
     || { echo "setup.sh: the install did not complete" >&2; exit 1; }
   echo "$digest" > "$stamp"
 fi
