@@ -208,10 +208,6 @@ def _hash_bytes(data: bytes) -> str:
     return hashlib.blake2b(data, digest_size=16).hexdigest()
 
 
-def hash_json(value: Any) -> str:
-    return _hash_bytes(json.dumps(value, sort_keys=True, separators=(",", ":")).encode())
-
-
 def hash_path(path: Path, exclude_names: tuple[str, ...] = ("__pycache__",)) -> str | None:
     """Content hash of a file or a folder tree (names and bytes); None when it is missing."""
     if not path.exists():
@@ -291,13 +287,14 @@ class StageStatus:
         return not self.reasons
 
 
-def stale_reasons(project: Project, stage: Stage) -> list[str]:
-    """Why ``stage`` must run again; empty when it is up to date."""
+def stale_reasons(project: Project, stage: Stage, current: dict[str, Any] | None = None) -> list[str]:
+    """Why ``stage`` must run again; empty when it is up to date. ``current`` is its fingerprint
+    when the caller has already computed it (hashing inputs is the expensive part)."""
     stored = project.stored_fingerprint(stage)
     if stored is None:
         return ["never run"]
     reasons = []
-    current = project.fingerprint(stage)
+    current = current or project.fingerprint(stage)
     changed = sorted(
         key
         for key in set(current["params"]) | set(stored.get("params", {}))
@@ -403,12 +400,6 @@ class StageContext:
             raise StageError(f"stage {self.stage.name} writes undeclared output {rel}")
         path = self.tmp_root / "new" / rel
         path.parent.mkdir(parents=True, exist_ok=True)
-        return path
-
-    def scratch_dir(self) -> Path:
-        """A temporary folder removed after the run."""
-        path = self.tmp_root / "scratch"
-        path.mkdir(parents=True, exist_ok=True)
         return path
 
     def record(self, key: str, value: Any) -> None:
@@ -541,7 +532,8 @@ def run_stage(
     stage = project.registry.get(name)
     with _stage_lock(project, stage):
         recover_interrupted(project, stage)
-        reasons = stale_reasons(project, stage) + list(why or [])
+        fingerprint = project.fingerprint(stage)
+        reasons = stale_reasons(project, stage, fingerprint) + list(why or [])
         if not reasons and not force:
             log.info("%s: up to date, skipped", name)
             return RunResult(name, "skipped", [])
@@ -553,7 +545,6 @@ def run_stage(
             upstream = sorted({producers[o] for o in producers for p in missing_inputs if _path_covers(o, p)})
             hint = f"; run {', '.join(upstream)} first" if upstream else "; no stage writes it, so it must be provided"
             raise StageInputError(f"stage {name}: missing input(s) {', '.join(missing_inputs)}{hint}")
-        fingerprint = project.fingerprint(stage)
         tmp_root = project.root / TMP_DIRNAME / f"{name}-{os.getpid()}-{uuid.uuid4().hex[:8]}"
         tmp_root.mkdir(parents=True)
         ctx = StageContext(project, stage, tmp_root, progress)
@@ -600,23 +591,6 @@ def run_stage(
         return RunResult(name, "ran", reasons, duration_s)
 
 
-def plan(project: Project, targets: list[str] | None = None, force: bool = False) -> list[tuple[Stage, list[str]]]:
-    """The stages ``run_all`` would run, in order, each with its reasons."""
-    ordered = project.registry.ordered(project.params)
-    wanted = set(targets) if targets else {s.name for s in ordered}
-    statuses = {s.name: s.reasons for s in status(project)}
-    todo = []
-    for stage in ordered:
-        if stage.name not in wanted:
-            continue
-        reasons = statuses[stage.name]
-        if force and not reasons:
-            reasons = ["forced"]
-        if reasons:
-            todo.append((stage, reasons))
-    return todo
-
-
 def run_all(
     project: Project,
     force: bool = False,
@@ -625,8 +599,10 @@ def run_all(
 ) -> list[RunResult]:
     """Run every stale stage and everything downstream of it, in dependency order."""
     results = []
-    directly_stale = {stage.name for stage, _ in plan(project, force=force)}
-    stale = project.registry.downstream(directly_stale, project.params)
+    if force:
+        stale = set(project.registry.names())
+    else:
+        stale = project.registry.downstream({s.name for s in status(project) if s.reasons}, project.params)
     ran: list[str] = []
     for stage in project.registry.ordered(project.params):
         if stage.name in stale:
