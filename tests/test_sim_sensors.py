@@ -176,3 +176,54 @@ def test_ray_layout_covers_every_segment_from_the_corner_cameras(params):
     corners = {tuple(c) for c in camera_positions_xy(params.robot).round(6)}
     assert {tuple(o) for o in semantic_origins.round(6)} == corners
     np.testing.assert_allclose(layout.origins[:72, :2], 0.0)
+
+
+def _reference_endpoints(layout, x, y, yaw):
+    """Each ray's world-frame start and end: one (N, 2) @ (2, 2) rotation, then the shift."""
+    c, s = math.cos(yaw), math.sin(yaw)
+    rot_t = np.array([[c, s], [-s, c]])
+    shift = np.array([x, y])
+    starts = np.column_stack([layout.origins[:, :2] @ rot_t + shift, layout.origins[:, 2]])
+    ends_xy = layout.origins[:, :2] + layout.directions[:, :2] * layout.lengths_m[:, None]
+    ends = np.column_stack([ends_xy @ rot_t + shift, layout.origins[:, 2]])
+    return starts, ends
+
+
+def test_ray_endpoints_are_exactly_the_rotated_layout(params):
+    from bcnav_pipeline.sim.sensors import RayCaster, build_ray_layout
+
+    layout = build_ray_layout(params.lidar, params.semantic, params.robot)
+    caster = RayCaster(layout, params.lidar.max_range_m)
+    rng = np.random.default_rng(0)
+    for x, y, yaw in zip(rng.uniform(-50, 50, 20), rng.uniform(-50, 50, 20), rng.uniform(-4, 4, 20)):
+        starts, ends = caster.endpoints(float(x), float(y), float(yaw))
+        ref_starts, ref_ends = _reference_endpoints(layout, x, y, yaw)
+        assert len(starts) == len(ends) == layout.num_rays
+        assert all(len(p) == 3 for p in starts) and all(len(p) == 3 for p in ends)
+        # bit-identical, not approximately equal: the hits must not depend on the packaging
+        assert np.array(starts).tobytes() == ref_starts.tobytes()
+        assert np.array(ends).tobytes() == ref_ends.tobytes()
+    assert starts[0] is starts[layout.num_beams - 1]  # one shared list per origin
+
+
+def test_readout_converts_hits_to_ranges_targets_and_seeded_noise(params):
+    from bcnav_pipeline.sim.sensors import RayCaster, build_ray_layout
+
+    layout = build_ray_layout(params.lidar, params.semantic, params.robot)
+    caster = RayCaster(layout, params.lidar.max_range_m)
+    nb, n = layout.num_beams, layout.num_rays
+    rng = np.random.default_rng(1)
+    uids = rng.integers(-1, 3, n)
+    fractions = np.where(uids >= 0, rng.uniform(0.0, 1.0, n), 1.0)
+    hits = tuple((int(u), -1, float(f), (0.0, 0.0, 0.0), (0.0, 0.0, 1.0)) for u, f in zip(uids, fractions))
+    lut = np.array([False, False, True, False])  # uid 1 is a target (index uid + 1)
+    scan = caster.readout(hits, lut, 0.5, np.random.default_rng(9))
+    lidar = fractions[:nb] * params.lidar.max_range_m
+    hit = uids[:nb] >= 0
+    lidar[hit] += np.random.default_rng(9).normal(0.0, 0.5, int(hit.sum()))
+    expected = np.clip(lidar, 0.0, params.lidar.max_range_m).astype(np.float32)
+    assert scan.lidar_m.dtype == np.float32 and scan.lidar_m.tobytes() == expected.tobytes()
+    segments = set(layout.semantic_segment[uids[nb:] == 1].tolist())
+    assert set(np.flatnonzero(scan.semantic).tolist()) == segments and scan.semantic.dtype == np.float32
+    clean = caster.readout(hits, lut)
+    assert clean.lidar_m.tobytes() == (fractions[:nb] * params.lidar.max_range_m).astype(np.float32).tobytes()

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import pytest
 import torch
 
 from bcnav_pipeline.training import LoopSettings, load_checkpoint, table_from_frames
@@ -31,3 +32,23 @@ def test_pool_and_in_process_runs_agree(tmp_path):
         a = load_checkpoint(tmp_path / "here" / name).model.state_dict()
         b = load_checkpoint(tmp_path / "pool" / name).model.state_dict()
         assert all(torch.equal(a[k], b[k]) for k in a)
+
+
+def test_longest_jobs_go_first(tmp_path):
+    from bcnav_pipeline.training.jobs import STEP_SECONDS, estimated_seconds, job_rows, longest_first
+
+    meta = tmp_path / "urban_train" / "meta"
+    meta.mkdir(parents=True)
+    (meta / "info.json").write_text('{"total_frames": 7467}')
+    tables = {tmp_path / "simple_train": table_from_frames(decision_episodes(2, 6))}
+    capped = LoopSettings(epochs=90, max_samples_per_epoch=3000)
+    jobs = [
+        TrainJob("bc", "simple", 0, tmp_path / "simple_train", tmp_path / "a", LoopSettings(epochs=90)),
+        TrainJob("pfeiffer", "urban", 0, tmp_path / "missing", tmp_path / "b", capped),
+        TrainJob("bc", "urban", 0, tmp_path / "urban_train", tmp_path / "c", LoopSettings(epochs=90)),
+        TrainJob("bc", "urban", 0, tmp_path / "urban_train", tmp_path / "d", capped, validation_fraction=0.5),
+    ]
+    assert [job_rows(j, tables.get(j.data_root)) for j in jobs] == [12, 0, 7467, 3000]
+    # 90 epochs x ceil(7467 / 9) = 830 steps x the BC step cost
+    assert estimated_seconds(jobs[2]) == pytest.approx(90 * 830 * STEP_SECONDS["BCModel"])
+    assert longest_first(jobs, tables) == [2, 3, 0, 1]

@@ -10,6 +10,8 @@ Usage::
 * ``rate``: ``bc`` with the full stack (scan, feature stack, model, waypoint, DWA local
   planner, simulator) on the first eval task of every built-in world: decision steps per
   second and control ticks per second in one process. Target: >= 1,000 decision steps/s.
+* ``breakdown``: where a bc decision's time goes (scan, policy, goal map, the compiled drive
+  loop, the rest), and the rate with the Python drive loop instead of the compiled one.
 * ``scale``: the same jobs through :func:`run_jobs` with 1 and 2 worker processes; speed-up
   (target >= 1.8x).
 * ``paper``: mean wall time per trial of every method on a sample of trials, projected to the
@@ -30,7 +32,7 @@ import tempfile
 import time
 from pathlib import Path
 
-SECTIONS = ("rate", "scale", "paper")
+SECTIONS = ("rate", "breakdown", "scale", "paper")
 
 
 def _untrained_checkpoints(folder: Path) -> Path:
@@ -83,7 +85,8 @@ def bench_rate(params, checkpoints: Path, trials: int, worlds: list[str]) -> Non
     from bcnav_pipeline.evaluation.jobs import run_job
 
     jobs = _jobs(params, checkpoints, ["bc"], trials, worlds)
-    run_job(jobs[0])  # warm the world/policy caches of this process
+    for job in jobs:  # build every world's simulation and nav stack, load the policy, first
+        run_job(dataclasses.replace(job, trials=(0,)))
     t = time.perf_counter()
     results = [run_job(j) for j in jobs]
     wall = time.perf_counter() - t
@@ -92,6 +95,62 @@ def bench_rate(params, checkpoints: Path, trials: int, worlds: list[str]) -> Non
           f"control ticks in {wall:.2f} s -> {decisions / wall:,.1f} decision steps/s, "
           f"{ticks / wall:,.0f} ticks/s ({ticks / max(decisions, 1):.1f} ticks per decision; "
           "target >= 1,000 decision steps/s)")
+
+
+class _Timer:
+    """Wraps a callable and adds up its wall time."""
+
+    def __init__(self, fn) -> None:
+        self.fn, self.seconds, self.calls = fn, 0.0, 0
+
+    def __call__(self, *args, **kwargs):
+        started = time.perf_counter()
+        try:
+            return self.fn(*args, **kwargs)
+        finally:
+            self.seconds += time.perf_counter() - started
+            self.calls += 1
+
+
+def bench_breakdown(params, checkpoints: Path, trials: int, worlds: list[str]) -> None:
+    from unittest import mock
+
+    from bcnav_pipeline.evaluation import compiled_drive, controllers, rollout
+    from bcnav_pipeline.evaluation.jobs import run_job
+    from bcnav_pipeline.nav.local_planner import DWAPlanner
+    from bcnav_pipeline.sim import Simulation
+
+    jobs = _jobs(params, checkpoints, ["bc"], trials, worlds)
+    for job in jobs:
+        run_job(dataclasses.replace(job, trials=(0,)))
+    timers = {
+        "scan": _Timer(Simulation.scan),
+        "policy": _Timer(controllers.PolicyChooser.choose),
+        "goal map": _Timer(DWAPlanner._ensure_goal_map),
+        "drive loop": _Timer(compiled_drive.drive_kinematic),
+    }
+    with (mock.patch.object(Simulation, "scan", lambda self, *a, **k: timers["scan"](self, *a, **k)),
+          mock.patch.object(controllers.PolicyChooser, "choose",
+                            lambda self, *a: timers["policy"](self, *a)),
+          mock.patch.object(DWAPlanner, "_ensure_goal_map",
+                            lambda self, *a: timers["goal map"](self, *a)),
+          mock.patch.object(compiled_drive, "drive_kinematic", timers["drive loop"])):
+        t = time.perf_counter()
+        results = [run_job(j) for j in jobs]
+        wall = time.perf_counter() - t
+    _, decisions, ticks = _totals(results)
+    rest = wall - sum(tm.seconds for tm in timers.values())
+    parts = ", ".join(f"{name} {tm.seconds / decisions * 1e3:.3f}" for name, tm in timers.items())
+    print(f"[breakdown] per bc decision [ms] ({decisions} decisions, {ticks / decisions:.1f} ticks "
+          f"each): {parts}, rest {rest / decisions * 1e3:.3f}; total {wall / decisions * 1e3:.3f}")
+    original = rollout.run_waypoint_trial
+    with mock.patch.object(rollout, "run_waypoint_trial",
+                           lambda *a, **k: original(*a, **{**k, "compiled": False})):
+        t = time.perf_counter()
+        results = [run_job(j) for j in jobs]
+        python_wall = time.perf_counter() - t
+    print(f"[breakdown] Python drive loop instead: {decisions / python_wall:,.1f} decision steps/s "
+          f"(compiled, timers off: see [rate]; with timers {decisions / wall:,.1f})")
 
 
 def bench_scale(params, checkpoints: Path, trials: int, worlds: list[str]) -> None:
@@ -129,7 +188,8 @@ def bench_paper(params, checkpoints: Path, trials: int, worlds: list[str]) -> No
     per_trial = {}
     for method in methods:
         jobs = _jobs(params, checkpoints, [method], trials, worlds)
-        run_job(jobs[0])
+        for job in jobs:  # world and policy caches warm, as in a long-running worker
+            run_job(dataclasses.replace(job, trials=(0,)))
         t = time.perf_counter()
         results = [run_job(j) for j in jobs]
         per_trial[method] = (time.perf_counter() - t) / max(_totals(results)[0], 1)
@@ -161,7 +221,8 @@ def main(argv: list[str] | None = None) -> int:
     with tempfile.TemporaryDirectory(prefix="bcnav-bench-eval-") as tmp:
         checkpoints = args.checkpoints or _untrained_checkpoints(Path(tmp))
         for section in args.only:
-            {"rate": bench_rate, "scale": bench_scale, "paper": bench_paper}[section](
+            {"rate": bench_rate, "breakdown": bench_breakdown, "scale": bench_scale,
+             "paper": bench_paper}[section](
                 params, checkpoints, args.trials, worlds)
     return 0
 

@@ -4,19 +4,24 @@ Usage::
 
     python -m bcnav_pipeline.benchmarks.train                  # both parts, paper settings
     python -m bcnav_pipeline.benchmarks.train --part steps     # samples/s only (fast)
-    python -m bcnav_pipeline.benchmarks.train --part phases --suites 1 --workers 1
+    python -m bcnav_pipeline.benchmarks.train --part phases --suites urban --workers 1
 
 Part ``steps`` trains each method for ``--step-samples`` samples with (a) a naive PyTorch loop
 (``DataLoader(TensorDataset)`` with shuffling, default ``Adam``, ``loss.item()`` and accuracy
-per step, oneDNN on) and (b) :func:`bcnav_pipeline.training.loop.fit`; both on the same
-preprocessed tensors, one torch thread. Part ``phases`` runs the real pretrain and finetune jobs
+per step, oneDNN on), (b) :func:`bcnav_pipeline.training.loop.fit` with autograd and (c) ``fit``
+with the models' hand-written steps (:mod:`bcnav_pipeline.policies.hand_step`, the default);
+all on the same preprocessed tensors, one torch thread, medians of ``--repeats`` runs, CPU time.
+Part ``phases`` runs the real pretrain and finetune jobs
 (:func:`bcnav_pipeline.training.jobs.run_jobs`, checkpoints and logs included) on synthetic
-datasets of the sizes the paper implies, for every method, one seed, per suite.
+datasets with the row counts of the paper-scale run (:data:`SUITE_SIZES`), for every method,
+one seed, per suite, and prints the wall time of each phase and when each job finished.
 """
 
 from __future__ import annotations
 
 import argparse
+import resource
+import statistics
 import tempfile
 import time
 from pathlib import Path
@@ -33,6 +38,13 @@ from bcnav_pipeline.training.runner import prepare_table
 from bcnav_pipeline.training.synthetic import control_episodes, decision_episodes
 
 METHODS = ("bc", "bojarski", "pfeiffer")
+
+SUITE_SIZES = {
+    "simple": {"planner_train": 2250, "planner_raw": 21186, "human_train": 171, "human_raw": 2604},
+    "urban": {"planner_train": 7467, "planner_raw": 59247, "human_train": 228, "human_raw": 2965},
+}
+"""Rows of each training dataset in the paper-scale run (``meta/info.json`` ``total_frames``):
+decision rows (stacked, augmented) of ``*_train``, control frames of ``*_raw``."""
 
 
 def _table(method: str, samples: int, per_episode: int, seed: int) -> FrameTable:
@@ -57,7 +69,7 @@ def naive_samples_per_s(method: str, samples: int, batch_size: int) -> float:
     loader = DataLoader(TensorDataset(*inputs, targets), batch_size=batch_size, shuffle=True)
     optimizer = torch.optim.Adam(policy.parameters(), lr=1e-3)
     policy.train()
-    started = time.perf_counter()
+    started = time.thread_time()
     total, correct = 0.0, 0.0
     for *xb, yb in loader:
         optimizer.zero_grad()
@@ -68,87 +80,112 @@ def naive_samples_per_s(method: str, samples: int, batch_size: int) -> float:
         total += loss.item() * len(yb)
         if yb.dtype == torch.int64:
             correct += (output.argmax(1) == yb).sum().item()
-    return len(targets) / (time.perf_counter() - started)
+    return len(targets) / (time.thread_time() - started)
 
 
-def fit_samples_per_s(method: str, samples: int, batch_size: int) -> float:
+def fit_samples_per_s(method: str, samples: int, batch_size: int, hand_step: bool = True) -> float:
+    """Samples per CPU second of one epoch of :func:`fit` (with or without the hand step)."""
     policy, inputs, targets = _prepared(method, samples)
     settings = LoopSettings(epochs=1, batch_size=batch_size, seed=0)
-    started = time.perf_counter()
-    fit(policy, (inputs, targets), settings, metrics=policy.processor.metrics)
-    return len(targets) / (time.perf_counter() - started)
+    started = time.thread_time()
+    fit(policy, (inputs, targets), settings, metrics=policy.processor.metrics, use_hand_step=hand_step)
+    return len(targets) / (time.thread_time() - started)
 
 
-def bench_steps(samples: int, batch_size: int) -> None:
+def bench_steps(samples: int, batch_size: int, repeats: int) -> None:
     torch.set_num_threads(1)
-    print(f"samples/s at batch {batch_size}, 1 thread, {samples} samples per method")
-    print(f"{'method':10s} {'naive':>9s} {'ours':>9s} {'ratio':>6s}")
+    print(f"samples/s at batch {batch_size}, 1 thread, {samples} samples per method, CPU time, ")
+    print(f"median of {repeats} (the three loops alternate, so load changes hit them alike)")
+    print(f"{'method':10s} {'naive':>9s} {'autograd':>9s} {'ours':>9s} {'ours/naive':>11s} {'ours/autograd':>14s}")
     for method in METHODS:
-        naive_samples_per_s(method, min(samples, 450), batch_size)  # warm-up
-        naive = naive_samples_per_s(method, samples, batch_size)
-        ours = fit_samples_per_s(method, samples, batch_size)
-        print(f"{method:10s} {naive:9.0f} {ours:9.0f} {ours / naive:6.2f}")
+        fit_samples_per_s(method, min(samples, 450), batch_size)  # warm-up (numba cache, allocator)
+        runs: dict[str, list[float]] = {"naive": [], "autograd": [], "ours": []}
+        for _ in range(repeats):
+            runs["naive"].append(naive_samples_per_s(method, samples, batch_size))
+            runs["autograd"].append(fit_samples_per_s(method, samples, batch_size, hand_step=False))
+            runs["ours"].append(fit_samples_per_s(method, samples, batch_size))
+        naive, autograd, ours = (statistics.median(runs[k]) for k in ("naive", "autograd", "ours"))
+        print(
+            f"{method:10s} {naive:9.0f} {autograd:9.0f} {ours:9.0f} {ours / naive:11.2f} {ours / autograd:14.2f}"
+        )
 
 
-def _write_suite_tables(params: Params, sizes: dict[str, int], seed: int) -> dict[str, FrameTable]:
+def _suite_tables(sizes: dict[str, int], seed: int) -> dict[str, FrameTable]:
     return {
         "planner_train": _table("bc", sizes["planner_train"], 15, seed),
         "planner_raw": _table("pfeiffer", sizes["planner_raw"], 150, seed + 1),
-        "human_train": _table("bc", sizes["human_train"], 24, seed + 2),
+        "human_train": _table("bc", sizes["human_train"], 19, seed + 2),
         "human_raw": _table("pfeiffer", sizes["human_raw"], 250, seed + 3),
     }
 
 
-def bench_phases(params: Params, suites: int, sizes: dict[str, int], workers: int) -> None:
-    """Run pretrain then finetune jobs for every method, one seed, ``suites`` suites."""
+def _phase_jobs(params: Params, phase: str, suites: list[str], root: Path) -> list[TrainJob]:
+    """One job per (suite, method) of ``phase``, seed 0, as the pipeline plans them."""
+    phase_params = getattr(params.train, phase)
+    jobs: list[TrainJob] = []
+    for suite in suites:
+        for method in (*METHODS, "bc_human_only") if phase == "finetune" else METHODS:
+            rate = "train" if get_method(method).data_rate == "decision" else "raw"
+            source = "planner" if phase == "pretrain" else "human"
+            init = None
+            if phase == "finetune" and get_method(method).pretrained:
+                init = root / "runs" / "pretrain" / suite / method
+            jobs.append(
+                TrainJob(
+                    method=method,
+                    suite=suite,
+                    seed=0,
+                    data_root=root / suite / f"{source}_{rate}",
+                    out_dir=root / "runs" / phase / suite / method,
+                    settings=phase_settings(phase_params, method, 0),
+                    init_checkpoint=init,
+                    checkpoint_every=params.train.checkpoint_every_epochs,
+                )
+            )
+    return jobs
+
+
+def bench_phases(params: Params, suite_sizes: dict[str, dict[str, int]], workers: int) -> None:
+    """Run pretrain then finetune jobs for every method, one seed, for each suite given."""
     print(
         f"pretrain ({params.train.pretrain.epochs} epochs) + finetune "
         f"({params.train.finetune.epochs} epochs), batch {params.train.pretrain.batch_size}, "
         f"control frames/epoch capped at {params.train.pretrain.max_control_frames_per_epoch}, "
-        f"{workers} worker process(es); data per suite: {sizes}"
+        f"{workers} worker process(es); rows per suite: {suite_sizes}"
     )
     with tempfile.TemporaryDirectory() as tmp:
         root = Path(tmp)
         tables: dict[Path, FrameTable] = {}
-        for s in range(suites):
-            for name, table in _write_suite_tables(params, sizes, seed=10 * s).items():
-                tables[root / f"suite{s}" / name] = table
-        if True:
-            total_started = time.perf_counter()
-            for phase in ("pretrain", "finetune"):
-                phase_params = getattr(params.train, phase)
-                jobs: list[TrainJob] = []
-                for s in range(suites):
-                    for method in (*METHODS, "bc_human_only") if phase == "finetune" else METHODS:
-                        rate = "train" if get_method(method).data_rate == "decision" else "raw"
-                        source = "planner" if phase == "pretrain" else "human"
-                        init = None
-                        if phase == "finetune" and get_method(method).pretrained:
-                            init = root / "runs" / "pretrain" / f"suite{s}" / method
-                        jobs.append(
-                            TrainJob(
-                                method=method,
-                                suite=f"suite{s}",
-                                seed=0,
-                                data_root=root / f"suite{s}" / f"{source}_{rate}",
-                                out_dir=root / "runs" / phase / f"suite{s}" / method,
-                                settings=phase_settings(phase_params, method, 0),
-                                init_checkpoint=init,
-                                checkpoint_every=params.train.checkpoint_every_epochs,
-                            )
-                        )
-                started = time.perf_counter()
-                times: dict[str, float] = {}
+        for index, (suite, sizes) in enumerate(suite_sizes.items()):
+            for name, table in _suite_tables(sizes, seed=10 * index).items():
+                tables[root / suite / name] = table
+        total_started = time.perf_counter()
+        for phase in ("pretrain", "finetune"):
+            jobs = _phase_jobs(params, phase, list(suite_sizes), root)
+            started = time.perf_counter()
+            times: dict[str, float] = {}
 
-                def done(job: TrainJob, summary: dict, times=times, started=started) -> None:
-                    times[f"{job.suite}/{job.method}"] = time.perf_counter() - started
+            def done(job: TrainJob, summary: dict, times=times, started=started) -> None:
+                times[f"{job.suite}/{job.method}"] = time.perf_counter() - started
 
-                _run_in_memory(jobs, workers, done, tables)
-                print(f"  {phase}: {time.perf_counter() - started:6.1f} s wall")
-                for key, value in sorted(times.items()):
-                    print(f"    {key:24s} done at {value:6.1f} s")
-            total = time.perf_counter() - total_started
-            print(f"pretrain + finetune, {suites} suite(s): {total:.1f} s ({total / suites:.1f} s/suite)")
+            cpu_started = _cpu_seconds()
+            _run_in_memory(jobs, workers, done, tables)
+            print(
+                f"  {phase}: {time.perf_counter() - started:6.1f} s wall, "
+                f"{_cpu_seconds() - cpu_started:6.1f} s CPU (this process + its finished workers)"
+            )
+            for key, value in sorted(times.items(), key=lambda item: item[1]):
+                print(f"    {key:24s} done at {value:6.1f} s")
+        total = time.perf_counter() - total_started
+        print(f"pretrain + finetune, {len(suite_sizes)} suite(s): {total:.1f} s wall")
+
+
+def _cpu_seconds() -> float:
+    """User + system CPU seconds of this process and of its exited children (pool workers):
+    a figure the other load on a shared machine disturbs less than wall time."""
+    own = resource.getrusage(resource.RUSAGE_SELF)
+    children = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return own.ru_utime + own.ru_stime + children.ru_utime + children.ru_stime
 
 
 def _run_in_memory(jobs, workers, done, tables) -> None:
@@ -160,31 +197,23 @@ def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--part", choices=("steps", "phases", "all"), default="all")
     parser.add_argument("--step-samples", type=int, default=1800)
+    parser.add_argument("--repeats", type=int, default=3, help="runs per loop in part steps")
     parser.add_argument("--batch-size", type=int, default=9)
-    parser.add_argument("--suites", type=int, default=2)
+    parser.add_argument("--suites", default=",".join(SUITE_SIZES), help="comma-separated suite names")
     parser.add_argument("--workers", type=int, default=2)
-    parser.add_argument("--planner-train", type=int, default=3000, help="decision samples (x3 aug.)")
-    parser.add_argument("--planner-raw", type=int, default=30000, help="control frames")
-    parser.add_argument("--human-train", type=int, default=300, help="decision samples (x3 aug.)")
-    parser.add_argument("--human-raw", type=int, default=3000, help="control frames")
     parser.add_argument("--pretrain-epochs", type=int, default=None)
     parser.add_argument("--finetune-epochs", type=int, default=None)
     args = parser.parse_args(argv)
     if args.part in ("steps", "all"):
-        bench_steps(args.step_samples, args.batch_size)
+        bench_steps(args.step_samples, args.batch_size, args.repeats)
     if args.part in ("phases", "all"):
         params = Params()
         if args.pretrain_epochs:
             params.train.pretrain.epochs = args.pretrain_epochs
         if args.finetune_epochs:
             params.train.finetune.epochs = args.finetune_epochs
-        sizes = {
-            "planner_train": args.planner_train,
-            "planner_raw": args.planner_raw,
-            "human_train": args.human_train,
-            "human_raw": args.human_raw,
-        }
-        bench_phases(params, args.suites, sizes, args.workers)
+        suites = [name.strip() for name in args.suites.split(",") if name.strip()]
+        bench_phases(params, {name: SUITE_SIZES[name] for name in suites}, args.workers)
 
 
 if __name__ == "__main__":

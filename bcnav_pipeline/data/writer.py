@@ -1,9 +1,16 @@
-"""Write episodes as a LeRobot v3.0 dataset with the real ``lerobot`` writer.
+"""Write episodes as a LeRobot v3.0 dataset with the real ``lerobot`` library.
 
-Fast path: every episode is handed to ``LeRobotDataset.save_episode(episode_data=...)`` as a
-complete, pre-validated episode buffer (what ``add_frame`` would have accumulated), so the
-per-frame Python loop and its per-frame validation are skipped; LeRobot still writes the
-parquet files, the per-episode table, ``tasks.parquet``, ``info.json`` and ``stats.json``.
+Two writers produce the same dataset (same content hash, same ``stats.json``):
+
+* ``"batched"`` (default): :func:`bcnav_pipeline.data.batched_writer.write_batched` drives
+  LeRobot's ``LeRobotDatasetMetadata`` itself and writes the frame files the way LeRobot's
+  ``DatasetWriter`` does, without LeRobot's per-episode overheads (~10x faster for thousands
+  of short episodes, e.g. one per evaluation trial: ``python -m bcnav_pipeline.benchmarks.data``).
+* ``"lerobot"``: every episode is handed to ``LeRobotDataset.save_episode(episode_data=...)``
+  as a complete, pre-validated episode buffer (what ``add_frame`` would have accumulated), so
+  the per-frame Python loop and its per-frame validation are skipped; LeRobot writes the
+  parquet files, the per-episode table, ``tasks.parquet``, ``info.json`` and ``stats.json``.
+  It is the reference the batched writer is tested against.
 
 Example::
 
@@ -30,6 +37,7 @@ import numpy as np
 import pyarrow as pa
 import pyarrow.parquet as pq
 
+from .batched_writer import write_batched
 from .episode import LEROBOT_DEFAULT_KEYS, Episode, check_episode, task_string
 from .features import FeatureSpec, normalize_spec
 from .layout import (
@@ -46,6 +54,9 @@ from .layout import (
 from .stats import episode_stats
 
 logger = logging.getLogger(__name__)
+
+#: Accepted ``writer=`` values of :func:`write_dataset`.
+WRITERS = ("batched", "lerobot")
 
 
 @dataclass(frozen=True)
@@ -75,6 +86,7 @@ def write_dataset(
     provenance: dict[str, Any] | None = None,
     robot_type: str = "husky",
     *,
+    writer: str = "batched",
     fast_path: bool = True,
 ) -> DatasetSummary:
     """Write ``episodes`` to a new LeRobot dataset at ``root``.
@@ -92,9 +104,15 @@ def write_dataset(
         provenance: JSON-able facts about how the data was made (stage, params, git SHA),
             stored in ``meta/bcnav.json`` and shown on the dataset card.
         robot_type: LeRobot ``robot_type`` of ``info.json``.
-        fast_path: skip two LeRobot steps that are no-ops on numeric-only data (same files).
+        writer: ``"batched"`` or ``"lerobot"`` (see the module docstring; same dataset).
+        fast_path: with ``False``, LeRobot's own ``save_episode`` for every episode with
+            nothing skipped (the slowest, plainest path; ``writer`` is then ignored); with
+            ``True``, the ``"lerobot"`` writer skips two LeRobot steps that are no-ops on
+            numeric-only data (same files).
     """
     root = Path(root)
+    if writer not in WRITERS:
+        raise ValueError(f"writer must be one of {list(WRITERS)}, got {writer!r}")
     fps = _check_fps(fps)
     spec = normalize_spec(features)
     for key in spec:
@@ -114,7 +132,11 @@ def write_dataset(
 
     started = time.perf_counter()
     try:
-        _write(root, repo_id, fps, spec, prepared, robot_type, fast_path)
+        if writer == "batched" and fast_path:
+            with_tasks = [(frames, ep.task or task_string(ep.metadata)) for frames, ep in prepared]
+            write_batched(root, repo_id, fps, spec, with_tasks, robot_type)
+        else:
+            _write(root, repo_id, fps, spec, prepared, robot_type, fast_path)
         _write_episode_metadata(root, [ep for _, ep in prepared])
         elapsed = time.perf_counter() - started
         summary = DatasetSummary(

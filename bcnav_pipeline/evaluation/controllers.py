@@ -28,7 +28,7 @@ from bcnav_pipeline.constants import (
     OBS_SEMANTIC,
     OBS_SEMANTIC_STACK,
 )
-from bcnav_pipeline.features import StackedState, StateStack, goal_features
+from bcnav_pipeline.features import StackedState, encode_bearing, goal_features
 from bcnav_pipeline.nav.costmap import INSCRIBED
 from bcnav_pipeline.nav.global_planner import NoPathError, lookahead_point
 from bcnav_pipeline.nav.stack import NavStack
@@ -82,8 +82,10 @@ class PolicyChooser:
         import torch
 
         policy = self.policy
+        # a Policy's eval-mode forward without per-call mode switching; else any ``model``
+        forward = getattr(policy, "eval_forward", None) or policy.model
         with torch.inference_mode():  # (~10-20 % cheaper than no_grad for this small model)
-            out = policy.model(*policy.processor.inputs(stacked_columns(stacked)))
+            out = forward(*policy.processor.inputs(stacked_columns(stacked)))
         return out.reshape(-1).numpy()
 
     def _waypoint_pose(self, cls: int, pose: np.ndarray) -> np.ndarray:
@@ -144,23 +146,75 @@ class PolicyVelocityController:
     def __init__(self, policy: Any, num_beams: int, bearing_bins: int = 20) -> None:
         self.policy = policy
         m = int(getattr(policy.config, "stack_size", 1))
-        self._stack = StateStack(m=m, num_beams=num_beams, bearing_bins=bearing_bins)
+        self._frames = ControlFrames(m, num_beams, bearing_bins,
+                                     getattr(policy.processor, "input_keys", ()))
 
     def reset(self) -> None:
-        self._stack.reset()
+        self._frames.reset()
 
     def command(self, lidar_m: np.ndarray, semantic: np.ndarray, pose: np.ndarray,
                 goal_xy: np.ndarray) -> tuple[float, float]:
+        out = self.policy.predict(self._frames.push(lidar_m, semantic, pose, goal_xy))
+        v, w = out.reshape(-1).tolist()[:2]
+        return v, w
+
+
+class ControlFrames:
+    """The columns a baseline's processor reads, kept up to date one control frame at a time.
+
+    :meth:`push` returns the same dict every time, a batch of one: the current lidar
+    (``OBS_LIDAR``), semantic vector (``OBS_SEMANTIC``) and goal ``[bearing, distance]``
+    (``OBS_GOAL``), and the :class:`~bcnav_pipeline.features.StateStack` stacks of the m
+    latest frames (``OBS_*_STACK``), equal to ``stacked_columns(stack.push(state))``. The
+    tensors are views of numpy buffers updated in place, so a tick makes no new tensors, and
+    only the columns in ``keys`` (a processor's ``input_keys``; empty: all) are kept.
+    """
+
+    def __init__(self, m: int, num_beams: int, bearing_bins: int,
+                 keys: tuple[str, ...] = ()) -> None:
         import torch
 
-        from bcnav_pipeline.features import State
+        if m < 1:
+            raise ValueError("stack size m must be >= 1")
+        self.num_beams = num_beams
+        self.bearing_bins = bearing_bins
+        shapes = {
+            OBS_LIDAR: (num_beams,), OBS_SEMANTIC: (num_beams,), OBS_GOAL: (2,),
+            OBS_LIDAR_STACK: (m, num_beams), OBS_SEMANTIC_STACK: (m, num_beams),
+            OBS_BEARING_STACK: (m, bearing_bins), OBS_DISTANCE_STACK: (m,),
+        }
+        wanted = [k for k in shapes if k in keys] or list(shapes)
+        self._buffers = {k: np.zeros((1, *shapes[k]), dtype=np.float32) for k in wanted}
+        self.columns = {k: torch.from_numpy(b) for k, b in self._buffers.items()}
+        self._needs_goal = any(k in self._buffers for k in
+                               (OBS_GOAL, OBS_BEARING_STACK, OBS_DISTANCE_STACK))
 
-        bearing, distance = goal_features(pose, goal_xy)
-        stacked = self._stack.push(State(lidar_m, semantic, bearing, distance))
-        columns = stacked_columns(stacked)
-        columns[OBS_LIDAR] = torch.from_numpy(np.asarray(lidar_m, dtype=np.float32)[None])
-        columns[OBS_SEMANTIC] = torch.from_numpy(np.asarray(semantic, dtype=np.float32)[None])
-        columns[OBS_GOAL] = torch.tensor([[bearing, distance]], dtype=torch.float32)
-        out = self.policy.predict(columns).reshape(-1)
-        return float(out[0]), float(out[1])
+    def reset(self) -> None:
+        """Zero every frame (start of a trial)."""
+        for buffer in self._buffers.values():
+            buffer.fill(0.0)
 
+    def push(self, lidar_m: np.ndarray, semantic: np.ndarray, pose: np.ndarray,
+             goal_xy: np.ndarray) -> dict[str, Any]:
+        """Add the newest frame (stack slot 0; the oldest drops out) and return the columns."""
+        if np.shape(lidar_m) != (self.num_beams,) or np.shape(semantic) != (self.num_beams,):
+            raise ValueError(f"expected lidar and semantic of shape ({self.num_beams},), got "
+                             f"{np.shape(lidar_m)} and {np.shape(semantic)}")
+        current = {OBS_LIDAR: lidar_m, OBS_SEMANTIC: semantic,
+                   OBS_LIDAR_STACK: lidar_m, OBS_SEMANTIC_STACK: semantic}
+        if self._needs_goal:
+            bearing, distance = goal_features(pose, goal_xy)
+            current[OBS_GOAL] = (bearing, distance)
+            current[OBS_DISTANCE_STACK] = distance
+            if OBS_BEARING_STACK in self._buffers:
+                current[OBS_BEARING_STACK] = encode_bearing(bearing, self.bearing_bins)
+        for key, buffer in self._buffers.items():
+            if key in _STACKS:
+                buffer[0, 1:] = buffer[0, :-1]  # numpy copies overlapping slices safely
+                buffer[0, 0] = current[key]
+            else:
+                buffer[0] = current[key]
+        return self.columns
+
+
+_STACKS = frozenset({OBS_LIDAR_STACK, OBS_SEMANTIC_STACK, OBS_BEARING_STACK, OBS_DISTANCE_STACK})

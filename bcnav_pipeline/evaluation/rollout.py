@@ -133,8 +133,18 @@ def run_waypoint_trial(
     goal_xy: np.ndarray,
     settings: RolloutSettings,
     noise_rng: np.random.Generator,
+    compiled: bool | None = None,
 ) -> TrialOutcome:
-    """A trial of a waypoint method: decisions until success, collision or the budget."""
+    """A trial of a waypoint method: decisions until success, collision or the budget.
+
+    ``compiled`` (None: when supported) drives each waypoint with
+    :func:`bcnav_pipeline.evaluation.compiled_drive.drive` instead of the Python
+    ``drive_to_waypoint`` loop (same trajectory, ~5x cheaper); False forces the Python loop."""
+    from bcnav_pipeline.evaluation import compiled_drive
+
+    use_compiled = compiled_drive.supported(sim, stack.local_planner) if compiled is None else (
+        compiled and compiled_drive.supported(sim, stack.local_planner))
+    model = sim.kinematic_model() if use_compiled else None
     goal = np.asarray(goal_xy, dtype=np.float64)
     sim.set_pose(*start)
     pose = _pose(sim)
@@ -168,8 +178,17 @@ def run_waypoint_trial(
         if not 0 <= cls < len(robot_wps):
             raise ValueError(f"waypoint class {cls} outside 0..{len(robot_wps) - 1}")
         waypoint = robot_to_world(robot_wps[cls], pose)
-        result = drive_to_waypoint(stack.local_planner, waypoint, pose, velocity, step,
-                                   stop=at_goal)
+        if model is not None:
+            follow = compiled_drive.drive(stack.local_planner, model, waypoint, pose, velocity,
+                                          stop_xy_m=goal, stop_radius_m=settings.success_radius_m)
+            poses.extend(follow.poses)
+            commands.extend(follow.commands)
+            if len(follow.poses):
+                sim.adopt_pose(follow.poses[-1])
+            result = follow.result
+        else:
+            result = drive_to_waypoint(stack.local_planner, waypoint, pose, velocity, step,
+                                       stop=at_goal)
         pose, velocity = np.asarray(result.pose, dtype=np.float64), result.velocity
         if result.outcome == "collided":
             collided = True
@@ -206,8 +225,8 @@ def run_velocity_trial(
         scan = sim.scan(lidar_noise_std_m=settings.lidar_noise_std_m, rng=noise_rng)
         v, w = controller.command(scan.lidar_m, scan.semantic, pose, goal)
         result = sim.step(v, w)
-        pose = np.asarray(result.pose, dtype=np.float64)
-        poses.append(pose.copy())
+        pose = np.array(result.pose, dtype=np.float64)  # a copy: poses never alias the sim's
+        poses.append(pose)
         commands.append((v, w))
         if result.collided:
             collided = True

@@ -73,36 +73,40 @@ def score_tick(
     thr1 = np.float32(min(circle_m, now_m))
     base_cost = cost_tab[_flat(x0 + c0 * off[centre], y0 + s0 * off[centre], inv, ox, oy, nx, ny)
                          if centre >= 0 else _flat(x0, y0, inv, ox, oy, nx, ny)]
-    # sin/cos of the headings depend on omega only: samples sharing an omega share them
+    # sin/cos of the headings depend on omega only: a sample whose omega equals that of the
+    # sample n_ang before it (the window repeats the omega samples for every v) reads the
+    # headings of the first sample with that omega (its row ``root[s]`` of the tables)
     sin_tab = np.empty((n_s, n_k))
     cos_tab = np.empty((n_s, n_k))
+    filled = np.zeros(n_s, dtype=np.int64)  # how many steps of a root row are computed
+    root = np.empty(n_s, dtype=np.int64)
     clearance = np.empty(n_s, dtype=np.float32)
     gd = np.empty((n_s, n_k - 1))
     eu = np.empty((n_s, n_k - 1))
-    heading = np.empty(n_s)
+    end_x = np.empty(n_s)
+    end_y = np.empty(n_s)
     obstacle = np.empty(n_s)
     any_pot = False
     for s in range(n_s):
         vs, ws = v[s], w[s]
-        # (the window repeats the omega samples for every v: sample s - n_ang, if it has the
-        # same omega, has this arc's headings already)
         src = s - n_ang if s >= n_ang and w[s - n_ang] == ws else s
+        rs = root[src] if src != s else s
+        root[s] = rs
         straight = abs(ws) < 1e-6
         r = vs / (1.0 if straight else ws)
         cmin = np.float32(np.inf)
         cmax = 0
         tx = x0
         ty = y0
-        th = th0
         for k in range(n_k):
             tk = t[k]
-            th = th0 + ws * tk
-            if src == s:
-                sin_th, cos_th = math.sin(th), math.cos(th)
-            else:
-                sin_th, cos_th = sin_tab[src, k], cos_tab[src, k]
-            sin_tab[s, k] = sin_th
-            cos_tab[s, k] = cos_th
+            if k >= filled[rs]:
+                th = th0 + ws * tk
+                sin_tab[rs, k] = math.sin(th)
+                cos_tab[rs, k] = math.cos(th)
+                filled[rs] = k + 1
+            sin_th = sin_tab[rs, k]
+            cos_th = cos_tab[rs, k]
             if straight:
                 vt = vs * tk
                 tx = x0 + vt * c0
@@ -118,14 +122,6 @@ def score_tick(
                     cc = cost_tab[i]
                     cmax = max(cmax, cc)
             if cmin < thr1:
-                for kk in range(k + 1, n_k):  # this row's headings must still be complete
-                    if src == s:
-                        th = th0 + ws * t[kk]
-                        sin_tab[s, kk] = math.sin(th)
-                        cos_tab[s, kk] = math.cos(th)
-                    else:
-                        sin_tab[s, kk] = sin_tab[src, kk]
-                        cos_tab[s, kk] = cos_tab[src, kk]
                 break
             if centre < 0:
                 cc = cost_tab[_flat(tx, ty, inv, ox, oy, nx, ny)]
@@ -144,8 +140,8 @@ def score_tick(
         clearance[s] = cmin
         if cmin < thr1:
             continue
-        bearing = math.atan2(gy - ty, gx - tx) - th
-        heading[s] = abs(math.atan2(math.sin(bearing), math.cos(bearing)))
+        end_x[s] = tx
+        end_y[s] = ty
         obstacle[s] = float(cmax - base_cost)
     if use_pot and not any_pot:
         # the numpy reference asks whether *any* arc point (dropped arcs included) reaches
@@ -154,6 +150,7 @@ def score_tick(
             if clearance[s] >= thr1 or any_pot:
                 continue
             ws = w[s]
+            rs = root[s]
             straight = abs(ws) < 1e-6
             r = v[s] / (1.0 if straight else ws)
             for k in range(1, n_k):
@@ -162,8 +159,13 @@ def score_tick(
                     tx = x0 + (v[s] * tk) * c0
                     ty = y0 + (v[s] * tk) * s0
                 else:
-                    tx = x0 + r * (sin_tab[s, k] - s0)
-                    ty = y0 - r * (cos_tab[s, k] - c0)
+                    if k >= filled[rs]:
+                        th = th0 + ws * tk
+                        sin_tab[rs, k] = math.sin(th)
+                        cos_tab[rs, k] = math.cos(th)
+                        filled[rs] = k + 1
+                    tx = x0 + r * (sin_tab[rs, k] - s0)
+                    ty = y0 - r * (cos_tab[rs, k] - c0)
                 if math.isfinite(pot_tab[_flat(tx, ty, pinv, pox, poy, pnx, pny)]):
                     any_pot = True
                     break
@@ -191,7 +193,10 @@ def score_tick(
                 g = e
             gd[s, k] = g
             gmin = min(gmin, g)
-        h = 0.0 if along <= tol_m else heading[s]
+        h = 0.0
+        if along > tol_m:  # the heading error counts only away from the waypoint
+            bearing = math.atan2(gy - end_y[s], gx - end_x[s]) - (th0 + w[s] * t[n_k - 1])
+            h = abs(math.atan2(math.sin(bearing), math.cos(bearing)))
         score[s] = (path_bias * min(gd[s, n_k - 2], gmin + tol_m) + heading_bias * h
                     + obstacle_bias * obstacle[s])
     for thr in (thr0, thr1):

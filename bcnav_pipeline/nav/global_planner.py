@@ -29,6 +29,7 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.sparse.csgraph import dijkstra
 
+from bcnav_pipeline.nav import grid_dijkstra
 from bcnav_pipeline.nav.costmap import INSCRIBED, MAX_NON_OBSTACLE, Costmap
 
 logger = logging.getLogger(__name__)
@@ -48,7 +49,11 @@ class GlobalPlanner:
     costmap: Costmap
     cost_weight: float = 3.0
     min_clearance_m: float = 0.0
-    _graph: sp.csr_matrix = field(init=False, repr=False)
+    potential_only: bool = False
+    """True: :meth:`set_goal` computes the potential only (with the compiled grid search of
+    :mod:`.grid_dijkstra` when numba is installed: no graph, ~10x cheaper on a small window),
+    so :meth:`plan` is unavailable. The local planner's goal map uses this."""
+    _graph: sp.csr_matrix | None = field(default=None, init=False, repr=False)
     _goal_cell: int | None = field(default=None, init=False, repr=False)
     _potential: np.ndarray | None = field(default=None, init=False, repr=False)
     _predecessors: np.ndarray | None = field(default=None, init=False, repr=False)
@@ -65,13 +70,20 @@ class GlobalPlanner:
         self._nodes = np.flatnonzero(self._traversable.ravel())
         self._node_of = np.full(self._traversable.size, -1, dtype=np.int64)
         self._node_of[self._nodes] = np.arange(len(self._nodes))
-        self._graph = self._build_graph()
+        self._compiled = self.potential_only and grid_dijkstra.AVAILABLE
+        if not self._compiled:
+            self._graph = self._build_graph()
+
+    def _edge_weight_factors(self) -> np.ndarray:
+        """Per cell: ``1 + cost_weight * cost / 252`` (an edge weighs its length times the
+        mean of its two cells' factors)."""
+        return 1.0 + self.cost_weight * self.costmap.cost.astype(np.float64) / MAX_NON_OBSTACLE
 
     def _build_graph(self) -> sp.csr_matrix:
         cost = self.costmap.cost
         ny, nx = cost.shape
         index = self._node_of.reshape(ny, nx)
-        weight = 1.0 + self.cost_weight * cost.astype(np.float64) / MAX_NON_OBSTACLE
+        weight = self._edge_weight_factors()
         rows, cols, vals = [], [], []
         for dy, dx in _NEIGHBOUR_STEPS:
             a = (slice(0, ny - dy), slice(max(0, -dx), nx - max(0, dx)))
@@ -116,7 +128,11 @@ class GlobalPlanner:
         potential = np.full(self._traversable.size, np.inf)
         predecessors = np.full(self._traversable.size, _NO_PREDECESSOR, dtype=np.int64)
         source = self._nearest_traversable(goal_cell, snap_radius_m)
-        if source is not None:
+        if source is not None and self._compiled:
+            potential = grid_dijkstra.potential(self._traversable, self._edge_weight_factors(),
+                                                self.costmap.resolution_m, source)
+        elif source is not None:
+            assert self._graph is not None
             pot_nodes, pred_nodes = dijkstra(
                 self._graph, directed=True, indices=int(self._node_of[source]),
                 return_predecessors=True,
@@ -159,6 +175,8 @@ class GlobalPlanner:
         reachable cell of lowest potential within ``snap_radius_m``. Raises NoPathError when
         nothing is reachable.
         """
+        if self.potential_only:
+            raise RuntimeError("this GlobalPlanner computes potentials only (potential_only=True)")
         self.set_goal(goal_xy_m)
         assert self._potential is not None and self._predecessors is not None
         cell = self._reachable_start(np.asarray(start_xy_m, dtype=np.float64), snap_radius_m)

@@ -175,7 +175,7 @@ class DWAPlanner:
             lo = np.minimum(pose[:2], goal) - _GOAL_MAP_MARGIN_M
             hi = np.maximum(pose[:2], goal) + _GOAL_MAP_MARGIN_M
             window = self.goal_costmap.window(lo, hi)
-            self._goal_map = GlobalPlanner(window, cost_weight=self.cost_weight)
+            self._goal_map = GlobalPlanner(window, cost_weight=self.cost_weight, potential_only=True)
             self._goal_map.set_goal(goal)
             self._goal_map_for = key
         assert self._goal_map is not None

@@ -22,12 +22,22 @@ class FastDropout(nn.Dropout):
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         if not self.training or self.p == 0.0:
             return x
-        if self.p == 0.5:
-            words = torch.randint(0, 2**_BITS_PER_WORD, (-(-x.numel() // _BITS_PER_WORD),))
-            bits = ((words.unsqueeze(1) >> _BIT_SHIFTS) & 1).flatten()[: x.numel()]
-            return x * bits.view(x.shape).to(x.dtype) * 2.0
-        keep = torch.rand_like(x) >= self.p
-        return x * keep.to(x.dtype) * (1.0 / (1.0 - self.p))
+        return x * dropout_scale(x.shape, self.p, x.dtype)
+
+
+def dropout_scale(shape: torch.Size | tuple[int, ...], p: float, dtype: torch.dtype) -> torch.Tensor:
+    """The multiplier of one :class:`FastDropout` call: ``0`` or ``1 / (1 - p)`` per element.
+
+    Draws from the global torch RNG exactly as ``FastDropout.forward`` does (a hand-written
+    training step that calls this gets the very mask the module would have drawn).
+    """
+    numel = torch.Size(shape).numel()
+    if p == 0.5:
+        words = torch.randint(0, 2**_BITS_PER_WORD, (-(-numel // _BITS_PER_WORD),))
+        bits = ((words.unsqueeze(1) >> _BIT_SHIFTS) & 1).flatten()[:numel]
+        return bits.view(shape).to(dtype) * 2.0
+    keep = torch.rand(shape, dtype=dtype) >= p
+    return keep.to(dtype) * (1.0 / (1.0 - p))
 
 
 class FastMaxPool1d(nn.Module):

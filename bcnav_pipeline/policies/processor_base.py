@@ -43,10 +43,19 @@ def mean_std(x: torch.Tensor, dims: tuple[int, ...] | None = None) -> dict[str, 
     }
 
 
+def stat_tensors(entry: dict[str, list[float]]) -> tuple[torch.Tensor, torch.Tensor]:
+    """The float32 ``(mean, std)`` tensors of a stats ``entry``."""
+    return (torch.tensor(entry["mean"], dtype=torch.float32),
+            torch.tensor(entry["std"], dtype=torch.float32))
+
+
 def standardise(x: torch.Tensor, entry: dict[str, list[float]]) -> torch.Tensor:
     """``(x - mean) / std`` with the stats ``entry`` broadcast over the last dim."""
-    mean = torch.tensor(entry["mean"], dtype=torch.float32)
-    std = torch.tensor(entry["std"], dtype=torch.float32)
+    return standardise_with(x, *stat_tensors(entry))
+
+
+def standardise_with(x: torch.Tensor, mean: torch.Tensor, std: torch.Tensor) -> torch.Tensor:
+    """``(x - mean) / std`` in float32 (what :func:`standardise` computes, given the tensors)."""
     return (x.to(torch.float32) - mean) / std
 
 
@@ -79,6 +88,27 @@ class Processor:
     def __init__(self, config: Any, stats: Stats) -> None:
         self.config = config
         self.stats = stats
+
+    @property
+    def stats(self) -> Stats:
+        return self._stats
+
+    @stats.setter
+    def stats(self, value: Stats) -> None:
+        self._stats = value
+        self._stat_tensors: dict[str, tuple[torch.Tensor, torch.Tensor]] = {}
+
+    def standardise(self, x: torch.Tensor, name: str) -> torch.Tensor:
+        """:func:`standardise` with ``self.stats[name]``, whose tensors are built once.
+
+        Evaluation calls :meth:`inputs` on one row per control tick, where making the two
+        small tensors cost as much as the arithmetic. Assigning ``stats`` resets the cache
+        (mutating the lists of an entry in place does not).
+        """
+        tensors = self._stat_tensors.get(name)
+        if tensors is None:
+            tensors = self._stat_tensors[name] = stat_tensors(self._stats[name])
+        return standardise_with(x, *tensors)
 
     @classmethod
     def compute_stats(cls, config: Any, columns: Columns) -> Stats:

@@ -20,6 +20,8 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from itertools import islice
+from operator import itemgetter
 
 import numpy as np
 
@@ -98,35 +100,42 @@ def build_ray_layout(lidar: LidarParams, semantic: SemanticParams, robot: RobotP
 class RayCaster:
     """Turns a pose into world-frame ray endpoints and raw hits into a :class:`Scan`.
 
-    Converting coordinates into Python lists is a large part of a scan's cost, so the start
-    points share list objects: rays that start at the same robot-frame point (all lidar beams,
-    each camera's rays) reuse one list.
+    Building the Python sequences ``rayTestBatch`` reads is most of a scan's Python cost (each
+    new Python object costs tens of ns), so :meth:`endpoints` makes as few as it can: rays that
+    start at the same robot-frame point (all lidar beams, each camera's rays) share one start
+    list, and each end point is one tuple of two new floats and a shared z. The arithmetic is
+    exactly that of rotating the robot-frame points with one ``(N, 2) @ (2, 2)`` product and
+    shifting them, so the rays (and hence the hits) do not depend on how they are packaged.
     """
 
     def __init__(self, layout: RayLayout, lidar_max_range_m: float) -> None:
         self.layout = layout
         self.lidar_max_range_m = lidar_max_range_m
         origins = layout.origins
-        unique, self._origin_index = np.unique(origins, axis=0, return_inverse=True)
-        self._origin_index = self._origin_index.ravel()
+        unique, origin_index = np.unique(origins, axis=0, return_inverse=True)
+        self._start_runs = _runs(origin_index.ravel().tolist())
         self._unique_origins_xy = unique[:, :2]
         self._unique_origins_z = unique[:, 2].tolist()
-        self._ends_xy = origins[:, :2] + layout.directions[:, :2] * layout.lengths_m[:, None]
-        self._ends = np.empty((layout.num_rays, 3))
-        self._ends[:, 2] = origins[:, 2]
+        self._ends_xy = np.ascontiguousarray(
+            origins[:, :2] + layout.directions[:, :2] * layout.lengths_m[:, None]
+        )
+        self._ends_z = origins[:, 2].tolist()
 
     def endpoints(self, x_m: float, y_m: float, yaw_rad: float) -> tuple[list, list]:
-        """Ray start and end points in the world frame, as lists for ``rayTestBatch``."""
+        """Ray start and end points in the world frame, as ``rayTestBatch`` reads them: a list
+        of ``[x, y, z]`` starts (shared per origin) and a list of ``(x, y, z)`` ends."""
         c, s = math.cos(yaw_rad), math.sin(yaw_rad)
         rot_t = np.array([[c, s], [-s, c]])
         shift = np.array([x_m, y_m])
         unique_xy = (self._unique_origins_xy @ rot_t + shift).tolist()
         unique = [[ux, uy, uz] for (ux, uy), uz in zip(unique_xy, self._unique_origins_z)]
-        starts = [unique[i] for i in self._origin_index.tolist()]
-        ends = self._ends
-        ends[:, :2] = self._ends_xy @ rot_t
-        ends[:, :2] += shift
-        return starts, ends.tolist()
+        starts: list = []
+        for index, count in self._start_runs:
+            starts += [unique[index]] * count
+        ends_xy = self._ends_xy @ rot_t
+        ends_xy += shift
+        xy = iter(ends_xy.ravel().tolist())
+        return starts, list(zip(xy, xy, self._ends_z))
 
     def readout(
         self,
@@ -136,17 +145,32 @@ class RayCaster:
         rng: np.random.Generator | None = None,
     ) -> Scan:
         """Convert ``rayTestBatch`` results into a :class:`Scan` (noise only on lidar hits)."""
-        n_rays = self.layout.num_rays
-        uids = np.fromiter((h[0] for h in hits), dtype=np.int64, count=n_rays)
-        fractions = np.fromiter((h[2] for h in hits), dtype=np.float64, count=n_rays)
         nb = self.layout.num_beams
-        lidar = fractions[:nb] * self.lidar_max_range_m
+        uids = np.fromiter(map(_HIT_UID, hits), dtype=np.int64, count=self.layout.num_rays)
+        fractions = np.fromiter(map(_HIT_FRACTION, islice(hits, nb)), dtype=np.float64, count=nb)
+        lidar = fractions * self.lidar_max_range_m
         if noise_std_m > 0.0:
             assert rng is not None
             hit = uids[:nb] >= 0
-            lidar[hit] += rng.normal(0.0, noise_std_m, int(hit.sum()))
+            lidar[hit] += rng.normal(0.0, noise_std_m, np.count_nonzero(hit))
             np.clip(lidar, 0.0, self.lidar_max_range_m, out=lidar)
         semantic = np.zeros(self.layout.num_segments, dtype=np.float32)
         seen = is_target_lut[uids[nb:] + 1]
         semantic[self.layout.semantic_segment[seen]] = 1.0
         return Scan(lidar_m=lidar.astype(np.float32), semantic=semantic)
+
+
+_HIT_UID = itemgetter(0)
+_HIT_FRACTION = itemgetter(2)
+"""Fields of one ``rayTestBatch`` hit ``(uid, link, fraction, position, normal)``."""
+
+
+def _runs(values: list[int]) -> list[tuple[int, int]]:
+    """Run-length encoding: ``[3, 3, 1] -> [(3, 2), (1, 1)]``."""
+    runs: list[tuple[int, int]] = []
+    for value in values:
+        if runs and runs[-1][0] == value:
+            runs[-1] = (value, runs[-1][1] + 1)
+        else:
+            runs.append((value, 1))
+    return runs

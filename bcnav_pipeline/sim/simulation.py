@@ -11,10 +11,11 @@ import numpy as np
 import pybullet as p
 
 from bcnav_pipeline.config import SimParams
+from bcnav_pipeline.sim.kinematic import KinematicModel
 from bcnav_pipeline.sim.robot import PARK_Z_M, HuskyDriver, create_footprint_box
 from bcnav_pipeline.sim.scene import SHADOW_Z_M, WORLD_GROUP, build_scene, yaw_quaternion
 from bcnav_pipeline.sim.sensors import RayCaster, Scan, build_ray_layout
-from bcnav_pipeline.worlds.geometry import FootprintCollisionChecker
+from bcnav_pipeline.worlds.geometry import FootprintCollisionChecker, checker_arrays
 from bcnav_pipeline.worlds.model import World
 
 log = logging.getLogger(__name__)
@@ -72,6 +73,7 @@ class Simulation:
             build_ray_layout(params.lidar, params.semantic, robot), params.lidar.max_range_m
         )
         self._pose = (0.0, 0.0, 0.0)
+        self._kinematic_model: KinematicModel | None = None
         log.debug("simulation of %s in client %d (%s)", world.name, self.client_id, params.motion_model)
 
     # -- pose -------------------------------------------------------------------------------
@@ -112,6 +114,26 @@ class Simulation:
             return StepResult(np.array(self._pose), True)
         self._pose = (nx, ny, nyaw)
         return StepResult(np.array(self._pose), False)
+
+    def kinematic_model(self) -> KinematicModel | None:
+        """The kinematic step's limits and collision test as arrays, for compiled rollouts
+        (:mod:`bcnav_pipeline.evaluation.compiled_drive`); None for the dynamic model."""
+        if self._husky is not None:
+            return None
+        if self._kinematic_model is None:
+            robot = self.params.robot
+            self._kinematic_model = KinematicModel(
+                dt_s=self.dt_s, max_reverse_speed_mps=robot.max_reverse_speed_mps,
+                max_speed_mps=robot.max_speed_mps, max_yaw_rate_radps=robot.max_yaw_rate_radps,
+                checker=checker_arrays(self.checker))
+        return self._kinematic_model
+
+    def adopt_pose(self, pose: np.ndarray) -> None:
+        """Take over the pose a compiled kinematic loop ended at (already wrapped, so unlike
+        :meth:`set_pose` it is stored exactly)."""
+        if self._husky is not None:
+            raise RuntimeError("adopt_pose is for the kinematic motion model")
+        self._pose = (float(pose[0]), float(pose[1]), float(pose[2]))
 
     def in_collision(self, pose: np.ndarray | None = None, method: str = "geometric") -> bool:
         """Does the robot footprint at ``pose`` (default: the current pose) touch any obstacle

@@ -10,6 +10,7 @@ as one process with two threads.
 from __future__ import annotations
 
 import dataclasses
+import json
 import logging
 import multiprocessing
 from collections.abc import Callable
@@ -135,8 +136,7 @@ def run_jobs(
                 on_done(job, results[index])  # type: ignore[arg-type]
         return results  # type: ignore[return-value]
     context = multiprocessing.get_context("spawn")
-    # Longest jobs first (control-rate jobs take the most steps), for a balanced pool.
-    order = sorted(range(len(jobs)), key=lambda i: get_method(jobs[i].method).data_rate != "control")
+    order = longest_first(jobs, tables)
     with (
         context.Manager() as manager,
         futures.ProcessPoolExecutor(max_workers=workers, mp_context=context) as pool,
@@ -155,6 +155,45 @@ def run_jobs(
                     on_done(jobs[index], results[index])  # type: ignore[arg-type]
         _drain(queue, on_epoch)
     return results  # type: ignore[return-value]
+
+
+STEP_SECONDS = {"BCModel": 0.6e-3, "BojarskiModel": 1.4e-3, "PfeifferModel": 1.1e-3}
+"""Wall seconds of one batch-9 training step per model class, as measured in a two-worker pool
+on a 2-core machine (``python -m bcnav_pipeline.benchmarks.train --part phases``). Only their
+ratios matter: they order the jobs."""
+
+_DEFAULT_STEP_SECONDS = 1e-3
+
+
+def job_rows(job: TrainJob, table: FrameTable | None = None) -> int:
+    """Training rows per epoch of ``job``: the table's length, else the dataset's
+    ``meta/info.json`` ``total_frames``; less the validation share, capped per epoch."""
+    if table is not None:
+        rows = len(table)
+    else:
+        try:
+            info = json.loads((Path(job.data_root) / "meta" / "info.json").read_text())
+            rows = int(info["total_frames"])
+        except (OSError, ValueError, KeyError, TypeError):
+            rows = 0
+    rows = int(rows * (1.0 - job.validation_fraction))
+    cap = job.settings.max_samples_per_epoch
+    return min(rows, cap) if cap is not None else rows
+
+
+def estimated_seconds(job: TrainJob, table: FrameTable | None = None) -> float:
+    """Rough CPU time of ``job``: epochs x steps per epoch x the model's step cost."""
+    model = get_method(job.method).model.rpartition(":")[2]
+    steps = -(-job_rows(job, table) // max(1, job.settings.batch_size))
+    return job.settings.epochs * steps * STEP_SECONDS.get(model, _DEFAULT_STEP_SECONDS)
+
+
+def longest_first(jobs: list[TrainJob], tables: dict[Path, FrameTable] | None = None) -> list[int]:
+    """Job indices by decreasing :func:`estimated_seconds` (ties: job order): submitted in this
+    order to a pool, the longest-processing-time-first rule lets the workers finish together."""
+    tables = tables or {}
+    costs = [estimated_seconds(job, tables.get(Path(job.data_root))) for job in jobs]
+    return sorted(range(len(jobs)), key=lambda i: -costs[i])
 
 
 class _CallbackQueue:

@@ -5,11 +5,13 @@ with a generator seeded from ``(seed, epoch)`` and dropout draws from the global
 the same way, so a run is deterministic on CPU and a resumed run (model + optimizer state
 restored, ``start_epoch`` set) reproduces the uninterrupted one exactly.
 
-Speed (see ``bcnav_pipeline/benchmarks/train.py``): the batches of an epoch are cut from one
-gathered copy of the shuffled tensors (no DataLoader, no per-sample Python), the optimizer is
-torch's fused CPU Adam, per-step losses and outputs stay tensors until the epoch ends (no
-``.item()`` sync per step), and oneDNN is off for these tiny convolutions (its per-call setup
-costs more than the arithmetic).
+Speed (see ``bcnav_pipeline/benchmarks/train.py``): where the policy has a hand-written step
+(:mod:`bcnav_pipeline.policies.hand_step`: forward and backward without autograd, the same loss
+and gradients), each batch runs that instead of ``forward`` + ``backward``; the batches of an
+epoch are cut from one gathered copy of the shuffled tensors (no DataLoader, no per-sample
+Python), the optimizer is torch's fused CPU Adam, per-step losses and outputs stay tensors until
+the epoch ends (no ``.item()`` sync per step), and oneDNN is off for these tiny convolutions
+(its per-call setup costs more than the arithmetic).
 """
 
 from __future__ import annotations
@@ -23,6 +25,8 @@ from typing import Protocol
 
 import torch
 from torch import nn
+
+from bcnav_pipeline.policies.hand_step import HandStep
 
 logger = logging.getLogger(__name__)
 
@@ -192,20 +196,36 @@ class FusedAdamStep:
         )
 
 
+def hand_step_of(policy: TrainablePolicy, params: list[torch.Tensor]) -> HandStep | None:
+    """The policy's autograd-free step if it sets the gradients of exactly ``params``."""
+    factory = getattr(policy, "hand_step", None)
+    step = factory() if factory is not None else None
+    if step is None or {id(p) for p in step.params} != {id(p) for p in params}:
+        return None
+    return step
+
+
 def _run_steps(
-    policy: TrainablePolicy, optimizer: torch.optim.Optimizer, batches: list[Batch]
+    policy: TrainablePolicy,
+    optimizer: torch.optim.Optimizer,
+    batches: list[Batch],
+    use_hand_step: bool = True,
 ) -> tuple[torch.Tensor, torch.Tensor]:
     """One optimizer step per batch; returns (per-step losses * batch size, all outputs)."""
     losses: list[torch.Tensor] = []
     outputs: list[torch.Tensor] = []
     stepper = FusedAdamStep(optimizer)
+    hand_step = hand_step_of(policy, stepper.params) if use_hand_step else None
     with torch.no_grad():
         sizes = torch.tensor([float(len(yb)) for _, yb in batches])
     for xb, yb in batches:
-        output = policy(*xb)
-        loss = policy.loss(output, yb)
-        stepper.zero_grad()
-        loss.backward()
+        if hand_step is not None:
+            loss, output = hand_step(*xb, yb)
+        else:
+            output = policy(*xb)
+            loss = policy.loss(output, yb)
+            stepper.zero_grad()
+            loss.backward()
         stepper.step()
         losses.append(loss.detach())
         outputs.append(output.detach())
@@ -241,13 +261,15 @@ def fit(
     optimizer: torch.optim.Optimizer | None = None,
     start_epoch: int = 0,
     on_epoch_end: EpochCallback | None = None,
+    use_hand_step: bool = True,
 ) -> list[EpochRecord]:
     """Train ``policy`` in place from ``start_epoch`` to ``settings.epochs``.
 
     ``train`` and ``validation`` are ``(inputs, targets)`` with the model's positional inputs
     (already normalised by the method's processor). ``optimizer`` defaults to
     :func:`make_optimizer`; pass the restored one to resume. ``on_epoch_end(record, optimizer)``
-    runs after every epoch (checkpointing, logging, progress).
+    runs after every epoch (checkpointing, logging, progress). ``use_hand_step=False`` trains
+    with autograd even where the policy has a hand-written step (for comparisons).
     """
     inputs, targets = train
     if len(targets) == 0:
@@ -265,7 +287,7 @@ def fit(
                 inputs, targets, settings.batch_size, generator, settings.max_samples_per_epoch
             )
             policy.train(True)
-            weighted_losses, outputs = _run_steps(policy, optimizer, batches)
+            weighted_losses, outputs = _run_steps(policy, optimizer, batches, use_hand_step)
             samples = len(ordered_targets)
             train_metrics = (
                 {k: float(v) for k, v in metrics(outputs, ordered_targets).items()} if metrics else {}

@@ -221,3 +221,67 @@ def sample_spawn_points(world: World, rng: np.random.Generator, n: int = 1) -> n
     area = np.prod(hi - lo, axis=1)
     which = rng.choice(len(area), size=n, p=area / area.sum())
     return lo[which] + rng.uniform(size=(n, 2)) * (hi[which] - lo[which])
+
+
+# ---------------------------------------------------------------------------------------------
+# The same collision test as flat arrays, for compiled loops (numba; see
+# bcnav_pipeline/evaluation/compiled_drive.py)
+# ---------------------------------------------------------------------------------------------
+
+CIRCLE_SHAPE = 0
+BOX_SHAPE = 1
+
+
+@dataclass(frozen=True)
+class CheckerArrays:
+    """:class:`FootprintCollisionChecker` as arrays.
+
+    Attributes:
+        footprint: ``[half_length_m, half_width_m, cell_m]``.
+        grid_origin: ``[i0, j0, ni, nj]``: the cell keys ``(i, j)`` of the checker's grid span
+            ``i0 <= i < i0 + ni``, ``j0 <= j < j0 + nj`` (any other key has no candidates).
+        cell_start: ``(ni * nj + 1,)`` CSR offsets into ``cell_items`` per cell ``(i - i0) * nj
+            + (j - j0)``.
+        cell_items: obstacle indices, cell after cell, in the checker's candidate order.
+        shapes: ``(n, 7)`` per obstacle ``[kind, cx, cy, c, s, hx, hy]`` (circles: ``hx`` is the
+            radius; ``kind`` is CIRCLE_SHAPE or BOX_SHAPE).
+    """
+
+    footprint: np.ndarray
+    grid_origin: np.ndarray
+    cell_start: np.ndarray
+    cell_items: np.ndarray
+    shapes: np.ndarray
+
+
+def checker_arrays(checker: FootprintCollisionChecker) -> CheckerArrays:
+    """The arrays of ``checker`` (same candidates, same tests)."""
+    shapes = np.zeros((len(checker._shapes), 7))
+    for index, shape in enumerate(checker._shapes):
+        if isinstance(shape, _Circle):
+            shapes[index] = (CIRCLE_SHAPE, shape.cx, shape.cy, 0.0, 0.0, shape.r, 0.0)
+        else:
+            shapes[index] = (BOX_SHAPE, shape.cx, shape.cy, shape.c, shape.s, shape.hx, shape.hy)
+    keys = [key for key, items in checker._grid.items() if items]
+    if keys:
+        i0, j0 = min(k[0] for k in keys), min(k[1] for k in keys)
+        ni, nj = max(k[0] for k in keys) - i0 + 1, max(k[1] for k in keys) - j0 + 1
+    else:
+        i0 = j0 = 0
+        ni = nj = 0
+    counts = np.zeros(ni * nj, dtype=np.int64)
+    items: list[list[int]] = [[] for _ in range(ni * nj)]
+    for (i, j), members in checker._grid.items():
+        if members:
+            items[(i - i0) * nj + (j - j0)] = list(members)
+            counts[(i - i0) * nj + (j - j0)] = len(members)
+    cell_start = np.zeros(ni * nj + 1, dtype=np.int64)
+    np.cumsum(counts, out=cell_start[1:])
+    flat = [index for members in items for index in members]
+    return CheckerArrays(
+        footprint=np.array([checker.half_length_m, checker.half_width_m, checker.cell_m]),
+        grid_origin=np.array([i0, j0, ni, nj], dtype=np.int64),
+        cell_start=cell_start,
+        cell_items=np.asarray(flat, dtype=np.int64),
+        shapes=shapes,
+    )

@@ -5,6 +5,7 @@ from __future__ import annotations
 import torch
 from torch import nn
 
+from bcnav_pipeline.policies.bc import hand_step_bc
 from bcnav_pipeline.policies.bc.configuration_bc import BCConfig
 from bcnav_pipeline.policies.layers import FastDropout, FastMaxPool1d
 
@@ -60,6 +61,11 @@ class BCModel(nn.Module):
     ) -> torch.Tensor:
         features = torch.cat((self.branches(lidar, semantic), bearing.flatten(1), distance.flatten(1)), dim=1)
         return self.head(features)
+
+    def hand_step(self) -> hand_step_bc.BCHandStep | None:
+        """This model's training step without autograd (same loss and gradients, several times
+        faster); ``None`` where it does not apply (see :func:`hand_step_bc.supports`)."""
+        return hand_step_bc.BCHandStep(self) if hand_step_bc.supports(self) else None
 
     @staticmethod
     def loss(output: torch.Tensor, target: torch.Tensor) -> torch.Tensor:

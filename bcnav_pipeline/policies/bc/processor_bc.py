@@ -26,7 +26,6 @@ from bcnav_pipeline.policies.processor_base import (
     Stats,
     mean_std,
     require,
-    standardise,
 )
 
 
@@ -45,10 +44,10 @@ class BCProcessor(Processor):
     def inputs(self, columns: Columns) -> tuple[torch.Tensor, ...]:
         c = self.config
         m, n = c.stack_size, c.num_segments
-        lidar = standardise(require(columns, OBS_LIDAR_STACK, (m, n)), self.stats[OBS_LIDAR_STACK])
+        lidar = self.standardise(require(columns, OBS_LIDAR_STACK, (m, n)), OBS_LIDAR_STACK)
         semantic = require(columns, OBS_SEMANTIC_STACK, (m, n)).to(torch.float32)
         bearing = require(columns, OBS_BEARING_STACK, (m, c.bearing_bins)).to(torch.float32)
-        distance = standardise(require(columns, OBS_DISTANCE_STACK, (m,)), self.stats[OBS_DISTANCE_STACK])
+        distance = self.standardise(require(columns, OBS_DISTANCE_STACK, (m,)), OBS_DISTANCE_STACK)
         return lidar, semantic, bearing, distance
 
     def targets(self, columns: Columns) -> torch.Tensor:

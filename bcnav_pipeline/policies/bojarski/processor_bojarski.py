@@ -23,7 +23,6 @@ from bcnav_pipeline.policies.processor_base import (
     Stats,
     mean_std,
     require,
-    standardise,
 )
 
 
@@ -45,7 +44,7 @@ class BojarskiProcessor(Processor):
 
     def inputs(self, columns: Columns) -> tuple[torch.Tensor, ...]:
         shape = (self.config.stack_size, self.config.num_segments)
-        lidar = standardise(require(columns, OBS_LIDAR_STACK, shape), self.stats[OBS_LIDAR_STACK])
+        lidar = self.standardise(require(columns, OBS_LIDAR_STACK, shape), OBS_LIDAR_STACK)
         semantic = require(columns, OBS_SEMANTIC_STACK, shape).to(torch.float32)
         perception = torch.cat((lidar, semantic), dim=1)
         return (torch.roll(perception, shifts=self.config.num_segments // 2, dims=2),)

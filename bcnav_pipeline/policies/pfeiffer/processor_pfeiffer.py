@@ -25,7 +25,6 @@ from bcnav_pipeline.policies.processor_base import (
     Stats,
     mean_std,
     require,
-    standardise,
 )
 
 SECTOR_MINIMA = "sector_minima_m"
@@ -61,8 +60,8 @@ class PfeifferProcessor(Processor):
         c = self.config
         lidar = require(columns, OBS_LIDAR, (c.num_beams,)).to(torch.float32)
         goal = require(columns, OBS_GOAL, (2,)).to(torch.float32)
-        minima = standardise(sector_minima(lidar, c.num_sectors), self.stats[SECTOR_MINIMA])
-        distance = standardise(goal[:, 1:2], self.stats[GOAL_DISTANCE])
+        minima = self.standardise(sector_minima(lidar, c.num_sectors), SECTOR_MINIMA)
+        distance = self.standardise(goal[:, 1:2], GOAL_DISTANCE)
         angle = goal[:, 0:1] / math.pi
         return (torch.cat((minima, distance, angle), dim=1),)
 

@@ -1,0 +1,272 @@
+"""The BC model's training step by hand (see :mod:`bcnav_pipeline.policies.hand_step`).
+
+Forward as :meth:`BCModel.forward` in training mode: circularly padded patches of both
+branches (:func:`_patches`), the grouped convolution as one batched matrix product per branch,
+then bias, max-pool, ReLU and dropout in one compiled pass (:func:`_pool_relu_dropout`) that
+writes the dense layer's input and keeps, per pooled unit, its gradient factor (ReLU's 0/1 x the
+dropout multiplier) on the side of its window's maximum; the dense head; softmax
+cross-entropy (:func:`_softmax_cross_entropy`). Backward: the head's products, one compiled pass
+routing each unit's gradient through its factors (:func:`_unpool_grad`), and the convolution's
+weight product. No gradient flows into the inputs.
+
+Layouts: patches ``(2, m * kernel, B * segments)`` per branch (row ``c * kernel + k``, columns
+``(b, j, w)`` for segment ``2 w + j``), so the convolution output is
+``(2 * units, B, 2, windows)``; the dropout mask is indexed as ``FastDropout`` draws it, over
+``(B, 2 * units, windows)`` in C order, from the same random words.
+
+The compiled passes need numba (a project dependency); without it, or for a pool other than 2,
+``BCModel.hand_step()`` returns ``None`` and training uses autograd.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import numpy as np
+import torch
+
+from bcnav_pipeline.policies.hand_step import AVAILABLE, njit, set_grads
+from bcnav_pipeline.policies.layers import _BITS_PER_WORD, dropout_scale
+
+if TYPE_CHECKING:
+    from bcnav_pipeline.policies.bc.modeling_bc import BCModel
+
+POOL = 2
+"""The max-pool window the compiled passes handle (the paper's; others train with autograd)."""
+
+
+@njit(cache=True, nogil=True)
+def _patches(lidar: np.ndarray, semantic: np.ndarray, kernel: int, columns: np.ndarray) -> None:
+    """Circularly padded convolution patches of both branches, ``columns (2, m * kernel, B * N)``.
+
+    ``columns[g, c * kernel + k, b * N + j * (N / 2) + w]`` is channel ``c`` of branch ``g``
+    (0: lidar, 1: semantic) of row ``b`` at segment ``(2 w + j + k - kernel // 2) mod N``: the
+    input under tap ``k`` of output segment ``2 w + j``, grouped by the pool's ``j``.
+    """
+    batch, stack, segments = lidar.shape
+    windows = segments // 2
+    pad = kernel // 2
+    for g in range(2):
+        x = lidar if g == 0 else semantic
+        for c in range(stack):
+            for k in range(kernel):
+                row = c * kernel + k
+                for b in range(batch):
+                    for j in range(2):
+                        start = b * segments + j * windows
+                        for w in range(windows):
+                            source = 2 * w + j + k - pad
+                            if source < 0:
+                                source += segments
+                            elif source >= segments:
+                                source -= segments
+                            columns[g, row, start + w] = x[b, c, source]
+
+
+@njit(cache=True, nogil=True)
+def _unpack_dropout(words: np.ndarray, multiplier: np.ndarray) -> None:
+    """``FastDropout``'s p = 0.5 multiplier from its random words: 2 x bit ``k % 62`` of word
+    ``k // 62`` at flat index ``k`` of ``multiplier`` (a constant-count inner loop: vectorised)."""
+    flat = multiplier.reshape(-1)
+    n = flat.size
+    full = n // _BITS_PER_WORD
+    for i in range(full):
+        word = words[i]
+        base = _BITS_PER_WORD * i
+        for bit in range(_BITS_PER_WORD):
+            flat[base + bit] = np.float32(2 * ((word >> bit) & 1))
+    for k in range(_BITS_PER_WORD * full, n):
+        flat[k] = np.float32(2 * ((words[full] >> (k - _BITS_PER_WORD * full)) & 1))
+
+
+@njit(cache=True, nogil=True)
+def _softmax_cross_entropy(logits: np.ndarray, target: np.ndarray, grad: np.ndarray) -> float:
+    """Mean cross-entropy of ``logits (B, L)`` (in float64) and its gradient into ``grad``:
+    ``(softmax - one_hot) / B``."""
+    batch, classes = logits.shape
+    total = 0.0
+    for b in range(batch):
+        top = logits[b, 0]
+        for j in range(1, classes):
+            top = max(top, logits[b, j])
+        norm = 0.0
+        for j in range(classes):
+            norm += np.exp(np.float64(logits[b, j] - top))
+        total += np.log(norm) + top - logits[b, target[b]]
+        for j in range(classes):
+            grad[b, j] = np.exp(np.float64(logits[b, j] - top)) / norm / batch
+        grad[b, target[b]] -= np.float32(1.0 / batch)
+    return total / batch
+
+
+@njit(cache=True, nogil=True)
+def _pool_relu_dropout(
+    conv: np.ndarray,
+    bias: np.ndarray,
+    multiplier: np.ndarray,
+    tail: np.ndarray,
+    features: np.ndarray,
+    factor_first: np.ndarray,
+    factor_second: np.ndarray,
+) -> None:
+    """Bias, max-pool 2, ReLU and dropout of ``conv (C, B, 2, windows)`` in one pass.
+
+    ``conv[c, b, j, w]`` is channel ``c`` at segment ``2 w + j`` before its bias. Writes
+    ``features[b, c * windows + w]`` (the unit after ReLU and dropout, ``multiplier[b, c, w]``),
+    then ``tail (B, extra)`` (the goal features) after the ``C * windows`` units, and the unit's gradient factor (ReLU's 0/1 x the multiplier) into ``factor_first`` or
+    ``factor_second`` by where its maximum was (the first on ties), 0 into the other. Arithmetic
+    on 0/1, not branches or selects of loads: the comparisons are coin flips, and the loop then
+    vectorises (~6x faster).
+    """
+    channels, batch, _, windows = conv.shape
+    zero = np.float32(0.0)
+    for b in range(batch):
+        for c in range(channels):
+            offset = c * windows
+            bias_c = bias[c]
+            for w in range(windows):
+                first = conv[c, b, 0, w]
+                second = conv[c, b, 1, w]
+                scale = multiplier[b, c, w]
+                value = max(first, second) + bias_c
+                features[b, offset + w] = max(value, zero) * scale
+                factor = scale * np.float32(value > zero)
+                factor_on_first = factor * np.float32(first >= second)
+                factor_first[c, b, w] = factor_on_first
+                factor_second[c, b, w] = factor - factor_on_first
+        for i in range(tail.shape[1]):
+            features[b, channels * windows + i] = tail[b, i]
+
+
+@njit(cache=True, nogil=True, fastmath={"reassoc", "nsz"})
+def _unpool_grad(
+    grad_features: np.ndarray,
+    factor_first: np.ndarray,
+    factor_second: np.ndarray,
+    grad_conv: np.ndarray,
+    grad_bias: np.ndarray,
+) -> None:
+    """Backward of :func:`_pool_relu_dropout`: ``grad_conv (C, B, 2, windows)`` and the bias's.
+
+    Each unit's gradient ``grad_features[b, c * windows + w]`` times its factors goes to the
+    two segments of its window; ``grad_bias[c]`` sums them (in a fixed, vectorised order).
+    """
+    channels, batch, _, windows = grad_conv.shape
+    grad_bias[:] = 0.0
+    for b in range(batch):
+        for c in range(channels):
+            offset = c * windows
+            total = np.float32(0.0)
+            for w in range(windows):
+                grad = grad_features[b, offset + w]
+                grad_first = grad * factor_first[c, b, w]
+                grad_second = grad * factor_second[c, b, w]
+                grad_conv[c, b, 0, w] = grad_first
+                grad_conv[c, b, 1, w] = grad_second
+                total += grad_first + grad_second
+            grad_bias[c] += total
+
+
+class BCHandStep:
+    """``step(lidar, semantic, bearing, distance, target) -> (loss, logits)``; sets the grads.
+
+    Covers the paper's ``pool_size = 2`` (see :func:`supports`). Made once per epoch by the
+    training loop: it keeps numpy views of the parameters, which the optimizer updates in place.
+    """
+
+    def __init__(self, model: BCModel) -> None:
+        config = model.config
+        self.model = model
+        self.kernel = config.kernel_size
+        self.channels = 2 * config.conv_units
+        self.segments = config.num_segments
+        self.windows = config.num_segments // POOL
+        self.columns_shape = (2, config.stack_size * config.kernel_size)
+        self.conv_features = self.channels * self.windows
+        self.features = model.head.in_features
+        self.dropout = float(model.dropout.p)
+        self.params = [model.conv.weight, model.conv.bias, model.head.weight, model.head.bias]
+        self.conv_weight = model.conv.weight.detach().view(2, config.conv_units, -1)
+        self.conv_bias = model.conv.bias.detach().numpy()
+        self.head_weight = model.head.weight.detach()
+        self.head_bias = model.head.bias.detach()
+
+    def __call__(
+        self,
+        lidar: torch.Tensor,
+        semantic: torch.Tensor,
+        bearing: torch.Tensor,
+        distance: torch.Tensor,
+        target: torch.Tensor,
+    ) -> tuple[torch.Tensor, torch.Tensor]:
+        batch = len(target)
+        columns = torch.empty(*self.columns_shape, batch * self.segments)
+        _patches(lidar.numpy(), semantic.numpy(), self.kernel, columns.numpy())
+        tail = torch.cat((bearing.flatten(1), distance.flatten(1)), dim=1)
+        features, factors = self._features(columns, tail)
+        logits = torch.addmm(self.head_bias, features, self.head_weight.t())
+        grad_logits = torch.empty_like(logits)
+        loss = _softmax_cross_entropy(logits.numpy(), target.numpy(), grad_logits.numpy())
+        grad_features = grad_logits @ self.head_weight[:, : self.conv_features]
+        grads = [
+            *self._conv_grads(grad_features, factors, columns),
+            grad_logits.t() @ features,
+            grad_logits.sum(0),
+        ]
+        set_grads(self.params, grads)
+        return torch.tensor(loss, dtype=logits.dtype), logits
+
+    def _features(
+        self, columns: torch.Tensor, tail: torch.Tensor
+    ) -> tuple[torch.Tensor, tuple[torch.Tensor, torch.Tensor]]:
+        """The dense layer's input ``(B, features)`` and the units' gradient factors."""
+        batch = len(tail)
+        conv = torch.bmm(self.conv_weight, columns)
+        features = torch.empty(batch, self.features)
+        factors = (
+            torch.empty(self.channels, batch, self.windows),
+            torch.empty(self.channels, batch, self.windows),
+        )
+        multiplier = self._dropout_multiplier((batch, self.channels, self.windows))
+        _pool_relu_dropout(
+            conv.view(self.channels, batch, POOL, self.windows).numpy(),
+            self.conv_bias,
+            multiplier.numpy(),
+            tail.numpy(),
+            features.numpy(),
+            factors[0].numpy(),
+            factors[1].numpy(),
+        )
+        return features, factors
+
+    def _dropout_multiplier(self, shape: tuple[int, int, int]) -> torch.Tensor:
+        """What ``FastDropout`` would multiply the pooled units ``(B, C, windows)`` by (its draw)."""
+        if not self.model.training or self.dropout == 0.0:
+            return torch.ones(shape)
+        if self.dropout != 0.5:
+            return dropout_scale(shape, self.dropout, torch.float32)
+        numel = shape[0] * shape[1] * shape[2]
+        words = torch.randint(0, 2**_BITS_PER_WORD, (-(-numel // _BITS_PER_WORD),))
+        multiplier = torch.empty(shape)
+        _unpack_dropout(words.numpy(), multiplier.numpy())
+        return multiplier
+
+    def _conv_grads(
+        self,
+        grad_features: torch.Tensor,
+        factors: tuple[torch.Tensor, torch.Tensor],
+        columns: torch.Tensor,
+    ) -> tuple[torch.Tensor, torch.Tensor]:
+        """Gradients of the convolution's weight and bias from the dense layer's input's."""
+        grad_conv = torch.empty(self.channels, len(grad_features), POOL, self.windows)
+        grad_bias = torch.empty(self.channels)
+        _unpool_grad(
+            grad_features.numpy(), factors[0].numpy(), factors[1].numpy(), grad_conv.numpy(), grad_bias.numpy()
+        )
+        grad_weight_t = torch.bmm(columns, grad_conv.view(2, self.channels // 2, -1).transpose(1, 2))
+        return grad_weight_t.transpose(1, 2).reshape(self.model.conv.weight.shape), grad_bias
+
+
+def supports(model: BCModel) -> bool:
+    """Whether :class:`BCHandStep` covers ``model``: numba present, max-pool of 2, float32."""
+    return AVAILABLE and model.config.pool_size == POOL and model.head.weight.dtype == torch.float32

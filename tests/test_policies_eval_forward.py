@@ -1,0 +1,118 @@
+"""Policy.eval_forward: the traced eval-mode forward equals the eager model bit for bit."""
+
+from __future__ import annotations
+
+import copy
+
+import pytest
+import torch
+from torch import nn
+
+from bcnav_pipeline.constants import OBS_LIDAR_STACK
+from bcnav_pipeline.policies import default_config, make_policy
+from bcnav_pipeline.policies.eval_graph import flat_eval_forward, same_outputs
+from bcnav_pipeline.policies.policy import Policy
+
+INPUT_SHAPES = {
+    "bc": [(2, 72), (2, 72), (2, 20), (2,)],
+    "bojarski": [(4, 72)],
+    "pfeiffer": [(38,)],
+}
+
+
+def _inputs(method: str, batch: int, seed: int) -> list[torch.Tensor]:
+    g = torch.Generator().manual_seed(seed)
+    return [torch.randn(batch, *shape, generator=g) for shape in INPUT_SHAPES[method]]
+
+
+def _eager_eval(policy: Policy, inputs: list[torch.Tensor]) -> torch.Tensor:
+    model = copy.deepcopy(policy.model).eval()
+    with torch.no_grad():
+        return model(*inputs)
+
+
+@pytest.mark.parametrize("method", sorted(INPUT_SHAPES))
+def test_traced_forward_is_bit_identical_and_leaves_modes_alone(method):
+    torch.manual_seed(0)
+    policy = make_policy(method, default_config(method), stats={})
+    policy.train()  # bc has dropout: eval_forward must not apply it, nor switch modes
+    for seed, batch in enumerate((1, 1, 5, 64)):
+        inputs = _inputs(method, batch, seed)
+        with torch.no_grad():
+            out = policy.eval_forward(*inputs)
+        expected = _eager_eval(policy, inputs)
+        assert out.shape == expected.shape and torch.equal(out, expected)
+    assert all(m.training for m in policy.modules())
+    assert policy.__dict__["_eval_forward"] != policy._eager_eval_forward  # the traced graph ran
+
+
+def test_traced_forward_sees_in_place_weight_updates():
+    torch.manual_seed(0)
+    policy = make_policy("pfeiffer", default_config("pfeiffer"), stats={})
+    policy.eval()
+    inputs = _inputs("pfeiffer", 3, 0)
+    before = policy.eval_forward(*inputs).detach()
+    with torch.no_grad():
+        for p in policy.model.parameters():
+            p.mul_(0.5)
+        after = policy.eval_forward(*inputs)
+        assert torch.equal(after, policy.model(*inputs)) and not torch.equal(after, before)
+
+
+class _Branchy(nn.Module):
+    """Data-dependent control flow (cannot be traced) and dropout (must be off)."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.linear = nn.Linear(3, 2)
+        self.drop = nn.Dropout(0.9)
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        y = self.drop(self.linear(x))
+        return y if float(x.sum()) > 0 else -y
+
+
+def test_untraceable_model_falls_back_to_the_eager_model_in_eval_mode():
+    with pytest.raises(TypeError):  # float() of a traced value
+        flat_eval_forward(_Branchy())
+    torch.manual_seed(0)
+    model = _Branchy()
+    policy = Policy("custom", default_config("pfeiffer"), model, processor=None)
+    policy.train()
+    x = torch.ones(4, 3)
+    with torch.no_grad():
+        outs = [policy.eval_forward(x) for _ in range(3)]
+        expected = copy.deepcopy(model).eval()(x)
+    assert all(torch.equal(o, expected) for o in outs)  # no dropout mask
+    assert all(m.training for m in policy.modules())  # the caller's modes restored
+
+
+def test_tracing_leaves_the_model_unchanged_and_the_policy_copyable():
+    torch.manual_seed(0)
+    policy = make_policy("bc", default_config("bc"), stats={})
+    attributes = set(vars(policy.model))
+    policy.eval_forward(*_inputs("bc", 1, 0))
+    assert set(vars(policy.model)) == attributes
+    clone = copy.deepcopy(policy)
+    inputs = _inputs("bc", 2, 1)
+    with torch.no_grad():
+        assert torch.equal(clone.eval_forward(*inputs), policy.eval_forward(*inputs))
+
+
+def test_same_outputs_compares_values_exactly():
+    a = torch.tensor([1.0, float("nan")])
+    assert same_outputs(a, a.clone()) and same_outputs((a, a), (a, a.clone()))
+    assert not same_outputs(a, torch.tensor([1.0 + 1e-7, float("nan")]))
+    assert not same_outputs(a, a.double()) and not same_outputs(a, [a])
+    assert not same_outputs(torch.tensor([0.0]), torch.tensor([-0.0]))
+
+
+def test_processor_stats_tensors_follow_reassigned_stats():
+    config = default_config("bojarski")
+    policy = make_policy("bojarski", config, {OBS_LIDAR_STACK: {"mean": [1.0], "std": [2.0]}})
+    processor = policy.processor
+    x = torch.full((1, 2, 72), 5.0)
+    assert torch.equal(processor.standardise(x, OBS_LIDAR_STACK), torch.full((1, 2, 72), 2.0))
+    processor.stats = {OBS_LIDAR_STACK: {"mean": [0.0], "std": [0.5]}}
+    assert torch.equal(processor.standardise(x, OBS_LIDAR_STACK), torch.full((1, 2, 72), 10.0))
+    assert policy.stats is processor.stats
