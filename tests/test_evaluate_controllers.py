@@ -72,6 +72,18 @@ def test_control_frames_keep_only_the_processor_columns():
         frames.push(lidar[:10], semantic, pose, goal)
 
 
+def test_control_frames_without_semantic_columns_accept_lidar_only_frames():
+    lidar, _semantic, pose, goal = next(_frames(1))
+    lidar_goal = ControlFrames(1, 72, 20, keys=(OBS_GOAL, OBS_LIDAR))
+    assert not lidar_goal.needs_semantic
+    with_none = lidar_goal.push(lidar, None, pose, goal)
+    assert set(with_none) == {OBS_GOAL, OBS_LIDAR}
+    stacked = ControlFrames(2, 72, 20, keys=(OBS_LIDAR_STACK, OBS_SEMANTIC_STACK))
+    assert stacked.needs_semantic
+    with pytest.raises(ValueError, match="reads the semantic vector"):
+        stacked.push(lidar, None, pose, goal)
+
+
 @pytest.mark.parametrize("method", ["bojarski", "pfeiffer"])
 def test_velocity_controller_commands_equal_predict_on_the_stacked_columns(method):
     torch.manual_seed(0)

@@ -93,6 +93,35 @@ def test_velocity_trial_collision_ends_the_trial(world, sim) -> None:
     assert out.decision_steps == 1
 
 
+class Recorder(Constant):
+    """A constant controller that records what each scan gave it."""
+
+    def __init__(self, needs_semantic: bool) -> None:
+        super().__init__(0.3, 0.1)
+        self.needs_semantic = needs_semantic
+        self.seen: list[tuple[np.ndarray, np.ndarray | None]] = []
+
+    def command(self, lidar_m, semantic, pose, goal_xy):
+        self.seen.append((lidar_m, semantic))
+        return self.v, self.w
+
+
+def test_velocity_trial_scans_lidar_only_for_controllers_without_semantic(world, sim) -> None:
+    task = world.tasks["eval_0"]
+    start = (*task.start_xy_m, 0.0)
+    runs = {}
+    for needs in (True, False):
+        _, noise = R.trial_rngs(0, world.name, "eval_0", 0)
+        controller = Recorder(needs)
+        out = R.run_velocity_trial(sim, controller, start, np.array(task.goal_xy_m), SETTINGS, noise)
+        runs[needs] = (out, controller.seen)
+    (full, full_seen), (lidar, lidar_seen) = runs[True], runs[False]
+    np.testing.assert_array_equal(full.poses, lidar.poses)
+    assert all(s is not None for _, s in full_seen) and all(s is None for _, s in lidar_seen)
+    for (a, _), (b, _) in zip(full_seen, lidar_seen, strict=True):
+        assert a.tobytes() == b.tobytes()  # same lidar, same noise draws
+
+
 def test_waypoint_trial_planner_reaches_goal(world, sim, stack) -> None:
     task = world.tasks["eval_0"]
     params = Params.model_validate({"evaluate": {"max_decisions": 20}})
@@ -192,3 +221,13 @@ def test_plan_jobs_chunks_trials_and_covers_every_combination() -> None:
     assert all(sorted(v) == list(range(25)) for v in per.values())
     bc_masked = next(j for j in jobs if j.method == "bc_masked" and j.seed == 1)
     assert bc_masked.checkpoint == "/abs/stages/finetune/simple/bc/seed-1"
+
+
+def test_submission_order_puts_end_to_end_jobs_first_and_keeps_plan_order() -> None:
+    from bcnav_pipeline.evaluation.jobs import EvalJob, submission_order
+
+    methods = ["bc", "pfeiffer", "planner", "bojarski", "bc", "pfeiffer"]
+    jobs = [EvalJob(suite="s", world_role="train", world="w", task_id="t", method=m, seed=0,
+                    trials=(k,), checkpoint=None, reference_xy=None)
+            for k, m in enumerate(methods)]
+    assert submission_order(jobs) == [1, 3, 5, 0, 2, 4]

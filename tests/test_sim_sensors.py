@@ -149,6 +149,22 @@ def test_lidar_noise_seeded_and_misses_stay_at_max_range(params):
     assert float(a.lidar_m.max()) <= params.lidar.max_range_m
 
 
+def test_lidar_only_scan_is_the_full_scans_lidar_with_the_same_noise():
+    from bcnav_pipeline.worlds import load_world
+
+    world = load_world("urban_train")
+    task = world.tasks[min(world.tasks_of_kind("eval"))]
+    with Simulation(world, SimParams()) as sim:
+        sim.set_pose(*task.start_xy_m, task.start_yaw_rad + 0.3)
+        full = sim.scan(lidar_noise_std_m=0.02, rng=np.random.default_rng(5))
+        lidar_only = sim.scan(lidar_noise_std_m=0.02, rng=np.random.default_rng(5), semantic=False)
+        starts, ends = sim._caster.endpoints(*sim._pose, lidar_only=True)
+    assert lidar_only.semantic is None
+    assert lidar_only.lidar_m.tobytes() == full.lidar_m.tobytes()
+    assert len(starts) == len(ends) == 72
+    assert full.semantic is not None and full.semantic.shape == (72,)
+
+
 def test_scan_in_a_builtin_world_sees_the_blue_box():
     from bcnav_pipeline.worlds import load_world
 

@@ -149,10 +149,15 @@ class PolicyVelocityController:
         self._frames = ControlFrames(m, num_beams, bearing_bins,
                                      getattr(policy.processor, "input_keys", ()))
 
+    @property
+    def needs_semantic(self) -> bool:
+        """Whether the policy reads the semantic vector (else scans may skip its rays)."""
+        return self._frames.needs_semantic
+
     def reset(self) -> None:
         self._frames.reset()
 
-    def command(self, lidar_m: np.ndarray, semantic: np.ndarray, pose: np.ndarray,
+    def command(self, lidar_m: np.ndarray, semantic: np.ndarray | None, pose: np.ndarray,
                 goal_xy: np.ndarray) -> tuple[float, float]:
         out = self.policy.predict(self._frames.push(lidar_m, semantic, pose, goal_xy))
         v, w = out.reshape(-1).tolist()[:2]
@@ -188,16 +193,21 @@ class ControlFrames:
         self.columns = {k: torch.from_numpy(b) for k, b in self._buffers.items()}
         self._needs_goal = any(k in self._buffers for k in
                                (OBS_GOAL, OBS_BEARING_STACK, OBS_DISTANCE_STACK))
+        self.needs_semantic = any(k in self._buffers for k in (OBS_SEMANTIC, OBS_SEMANTIC_STACK))
 
     def reset(self) -> None:
         """Zero every frame (start of a trial)."""
         for buffer in self._buffers.values():
             buffer.fill(0.0)
 
-    def push(self, lidar_m: np.ndarray, semantic: np.ndarray, pose: np.ndarray,
+    def push(self, lidar_m: np.ndarray, semantic: np.ndarray | None, pose: np.ndarray,
              goal_xy: np.ndarray) -> dict[str, Any]:
-        """Add the newest frame (stack slot 0; the oldest drops out) and return the columns."""
-        if np.shape(lidar_m) != (self.num_beams,) or np.shape(semantic) != (self.num_beams,):
+        """Add the newest frame (stack slot 0; the oldest drops out) and return the columns.
+        ``semantic`` may be None when no kept column reads it (:attr:`needs_semantic`)."""
+        if semantic is None and self.needs_semantic:
+            raise ValueError("this policy reads the semantic vector, but the scan has none")
+        if np.shape(lidar_m) != (self.num_beams,) or (
+                semantic is not None and np.shape(semantic) != (self.num_beams,)):
             raise ValueError(f"expected lidar and semantic of shape ({self.num_beams},), got "
                              f"{np.shape(lidar_m)} and {np.shape(semantic)}")
         current = {OBS_LIDAR: lidar_m, OBS_SEMANTIC: semantic,

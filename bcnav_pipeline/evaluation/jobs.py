@@ -244,6 +244,13 @@ def run_job(job: EvalJob) -> list[TrialRollout]:
     return out
 
 
+def submission_order(jobs: Sequence[EvalJob]) -> list[int]:
+    """Job indices, end-to-end baselines first (they scan and run the network at every control
+    tick, so their jobs are the longest), else in plan order: submitting the long jobs first
+    keeps a pool's workers from finishing on one of them alone. Results do not depend on it."""
+    return sorted(range(len(jobs)), key=lambda i: jobs[i].method not in Mth.END_TO_END)
+
+
 def run_jobs(
     jobs: Sequence[EvalJob],
     *,
@@ -267,13 +274,16 @@ def run_jobs(
         return results
     import multiprocessing as mp
 
+    order = submission_order(jobs)
+    slots: list[list[TrialRollout] | None] = [None] * len(jobs)
     with ProcessPoolExecutor(max_workers=min(workers, len(jobs)),
                              mp_context=mp.get_context("spawn")) as pool:
-        for job, result in zip(jobs, pool.map(run_job, jobs, chunksize=1)):
-            results.append(result)
+        for index, result in zip(order, pool.map(run_job, [jobs[i] for i in order], chunksize=1)):
+            slots[index] = result
             if on_done:
-                on_done(job)
-    return results
+                on_done(jobs[index])
+    assert all(r is not None for r in slots)
+    return slots  # type: ignore[return-value]
 
 
 def _run_ray(jobs: Sequence[EvalJob], address: str | None,
@@ -291,7 +301,10 @@ def _run_ray(jobs: Sequence[EvalJob], address: str | None,
         started = True
     try:
         remote = ray.remote(num_cpus=1)(run_job)
-        refs = [remote.remote(job) for job in jobs]
+        order = submission_order(jobs)
+        refs: list[Any] = [None] * len(jobs)
+        for i in order:
+            refs[i] = remote.remote(jobs[i])
         results = []
         for job, ref in zip(jobs, refs):
             results.append(ray.get(ref))

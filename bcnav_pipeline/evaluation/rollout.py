@@ -211,8 +211,11 @@ def run_velocity_trial(
     noise_rng: np.random.Generator,
 ) -> TrialOutcome:
     """A trial of an end-to-end baseline: one command per control tick until success,
-    collision or the simulated-time budget."""
+    collision or the simulated-time budget. A controller whose ``needs_semantic`` is False
+    (Pfeiffer reads lidar and goal only) gets lidar-only scans: the same lidar, a quarter of
+    the rays."""
     goal = np.asarray(goal_xy, dtype=np.float64)
+    semantic = bool(getattr(controller, "needs_semantic", True))
     sim.set_pose(*start)
     pose = _pose(sim)
     poses, commands = [pose.copy()], []
@@ -222,7 +225,8 @@ def run_velocity_trial(
     for _ in range(max_ticks):
         if math.hypot(goal[0] - pose[0], goal[1] - pose[1]) <= settings.success_radius_m:
             break
-        scan = sim.scan(lidar_noise_std_m=settings.lidar_noise_std_m, rng=noise_rng)
+        scan = sim.scan(lidar_noise_std_m=settings.lidar_noise_std_m, rng=noise_rng,
+                        semantic=semantic)
         v, w = controller.command(scan.lidar_m, scan.semantic, pose, goal)
         result = sim.step(v, w)
         pose = np.array(result.pose, dtype=np.float64)  # a copy: poses never alias the sim's

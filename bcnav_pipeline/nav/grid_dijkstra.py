@@ -3,12 +3,16 @@
 :func:`grid_potential` gives the same potential as :class:`~bcnav_pipeline.nav.global_planner.
 GlobalPlanner`'s scipy Dijkstra over its sparse graph (same edge weights, same float64
 additions), without building the graph: for the ~40x60-cell window the local planner plans its
-goal distance on, once per waypoint, building the graph cost ~10x the search itself.
+goal distance on, once per waypoint, it takes ~80 us where graph + scipy took ~850 us.
 
-Why the values are bit-identical to scipy's: with positive weights, the final potential of a
+Why the values are bit-identical to scipy's: with positive weights, Dijkstra's potential of a
 cell is the minimum over its neighbours ``u`` of ``potential[u] + w(u, v)``, each term one IEEE
 addition of the same two doubles, and a minimum does not depend on the order the candidates
-are met. ``AVAILABLE`` is False without numba (the caller then uses scipy).
+are met. These equations have one solution (take the smallest cell where two solutions differ:
+its best neighbour is smaller still, so agrees, and then so does the cell), so any search that
+stops at a solution, here a label-correcting one, returns Dijkstra's floats.
+``tests/test_evaluate_compiled_drive.py`` checks it on real windows. ``AVAILABLE`` is False
+without numba (the caller then uses scipy).
 """
 
 from __future__ import annotations
@@ -50,11 +54,12 @@ def grid_potential(traversable: np.ndarray, weight: np.ndarray, steps: np.ndarra
     from ``source`` (a traversable flat cell) over the traversable cells; the edge a-b of
     step ``d`` weighs ``lengths_m[d] * 0.5 * (weight[a] + weight[b])``.
 
-    Dial's bucket queue (bucket width: the lightest possible edge, so a cell taken from a bucket
-    is final up to rounding) with label correction: any cell whose potential improves is
-    queued again, so the result is the exact fixed point ``p[v] = min_u p[u] + w(u, v)``,
-    unique for positive weights and what Dijkstra computes (module docstring). The search runs
-    on a copy of the grid with a one-cell untraversable border (no bounds tests).
+    Label correction with a FIFO queue (Bellman-Ford-Moore): a cell whose potential improves
+    is queued unless it is queued already, until nothing improves. That ends at the fixed
+    point ``p[v] = min_u p[u] + w(u, v)``, which for positive weights is unique and is what
+    Dijkstra computes (module docstring); on these small grids a cell is taken from the queue
+    about once or twice, ~10x cheaper than a priority queue's bookkeeping. The grid gets a
+    one-cell untraversable border, so neighbours need no bounds tests.
     """
     ny, nx = traversable.shape
     out = np.full(ny * nx, np.inf)
@@ -74,32 +79,20 @@ def grid_potential(traversable: np.ndarray, weight: np.ndarray, steps: np.ndarra
     for k in range(n_steps):
         delta[k] = steps[k, 0] * px + steps[k, 1]
         half[k] = lengths_m[k] * 0.5
-    width = lengths_m.min() * weight.min()
-    ring = math.ceil(lengths_m.max() * weight.max() / width) + 2
-    head = np.full(ring, -1, dtype=np.int64)  # per bucket: its last entry (a stack)
-    cap = 8 * (ny * nx) + 1
-    nxt = np.empty(cap, dtype=np.int64)
-    node = np.empty(cap, dtype=np.int64)
-    key = np.empty(cap)
     dist = np.full(n, np.inf)
+    queued = np.zeros(n, dtype=np.bool_)
+    queue = np.empty(n, dtype=np.int64)  # a ring: at most n cells are queued at once
     start = (source // nx + 1) * px + source % nx + 1
     dist[start] = 0.0
-    node[0], nxt[0], key[0], head[0] = start, -1, 0.0, 0
-    entries = 1
-    queued = 1
-    bucket = 0
-    while queued > 0:
-        slot = bucket % ring
-        e = head[slot]
-        if e < 0:
-            bucket += 1
-            continue
-        head[slot] = nxt[e]
-        queued -= 1
-        u = node[e]
+    queue[0] = start
+    queued[start] = True
+    head, tail, size = 0, 1, 1
+    while size > 0:
+        u = queue[head]
+        head = head + 1 if head + 1 < n else 0
+        size -= 1
+        queued[u] = False
         d = dist[u]
-        if key[e] != d:  # stale: u was queued again with a lower potential
-            continue
         wu = wpad[u]
         for k in range(n_steps):
             v = u + delta[k]
@@ -108,20 +101,11 @@ def grid_potential(traversable: np.ndarray, weight: np.ndarray, steps: np.ndarra
             nd = d + half[k] * (wu + wpad[v])
             if nd < dist[v]:
                 dist[v] = nd
-                if entries == cap:  # pragma: no cover - re-queues are few in practice
-                    grown = 2 * cap
-                    nxt2 = np.empty(grown, dtype=np.int64)
-                    node2 = np.empty(grown, dtype=np.int64)
-                    key2 = np.empty(grown)
-                    nxt2[:cap], node2[:cap], key2[:cap] = nxt, node, key
-                    nxt, node, key, cap = nxt2, node2, key2, grown
-                b = max(int(nd / width), bucket)
-                node[entries] = v
-                key[entries] = nd
-                nxt[entries] = head[b % ring]
-                head[b % ring] = entries
-                entries += 1
-                queued += 1
+                if not queued[v]:
+                    queued[v] = True
+                    queue[tail] = v
+                    tail = tail + 1 if tail + 1 < n else 0
+                    size += 1
     for iy in range(ny):
         for ix in range(nx):
             out[iy * nx + ix] = dist[(iy + 1) * px + ix + 1]

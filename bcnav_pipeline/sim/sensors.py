@@ -35,7 +35,8 @@ class Scan:
     """One full scan at a pose."""
 
     lidar_m: np.ndarray  # (72,) float32 ranges [m]; misses read the max range
-    semantic: np.ndarray  # (72,) float32, 1.0 where a target-labelled object is visible
+    semantic: np.ndarray | None  # (72,) float32, 1.0 where a target-labelled object is
+    # visible; None for a lidar-only scan (Simulation.scan(semantic=False))
 
 
 @dataclass(frozen=True)
@@ -121,9 +122,11 @@ class RayCaster:
         )
         self._ends_z = origins[:, 2].tolist()
 
-    def endpoints(self, x_m: float, y_m: float, yaw_rad: float) -> tuple[list, list]:
+    def endpoints(self, x_m: float, y_m: float, yaw_rad: float, lidar_only: bool = False
+                  ) -> tuple[list, list]:
         """Ray start and end points in the world frame, as ``rayTestBatch`` reads them: a list
-        of ``[x, y, z]`` starts (shared per origin) and a list of ``(x, y, z)`` ends."""
+        of ``[x, y, z]`` starts (shared per origin) and a list of ``(x, y, z)`` ends;
+        ``lidar_only``: the first ``num_beams`` rays only (the same points)."""
         c, s = math.cos(yaw_rad), math.sin(yaw_rad)
         rot_t = np.array([[c, s], [-s, c]])
         shift = np.array([x_m, y_m])
@@ -132,8 +135,12 @@ class RayCaster:
         starts: list = []
         for index, count in self._start_runs:
             starts += [unique[index]] * count
-        ends_xy = self._ends_xy @ rot_t
+        ends_xy = self._ends_xy @ rot_t  # all rays, then sliced: the same products either way
         ends_xy += shift
+        if lidar_only:
+            nb = self.layout.num_beams
+            xy = iter(ends_xy[:nb].ravel().tolist())
+            return starts[:nb], list(zip(xy, xy, self._ends_z[:nb]))
         xy = iter(ends_xy.ravel().tolist())
         return starts, list(zip(xy, xy, self._ends_z))
 
@@ -144,9 +151,13 @@ class RayCaster:
         noise_std_m: float = 0.0,
         rng: np.random.Generator | None = None,
     ) -> Scan:
-        """Convert ``rayTestBatch`` results into a :class:`Scan` (noise only on lidar hits)."""
+        """Convert ``rayTestBatch`` results into a :class:`Scan` (noise only on lidar hits).
+        ``hits`` of the lidar rays only (``endpoints(..., lidar_only=True)``) give a scan with
+        ``semantic=None``."""
         nb = self.layout.num_beams
-        uids = np.fromiter(map(_HIT_UID, hits), dtype=np.int64, count=self.layout.num_rays)
+        lidar_only = len(hits) == nb
+        uids = np.fromiter(map(_HIT_UID, hits), dtype=np.int64,
+                           count=nb if lidar_only else self.layout.num_rays)
         fractions = np.fromiter(map(_HIT_FRACTION, islice(hits, nb)), dtype=np.float64, count=nb)
         lidar = fractions * self.lidar_max_range_m
         if noise_std_m > 0.0:
@@ -154,6 +165,8 @@ class RayCaster:
             hit = uids[:nb] >= 0
             lidar[hit] += rng.normal(0.0, noise_std_m, np.count_nonzero(hit))
             np.clip(lidar, 0.0, self.lidar_max_range_m, out=lidar)
+        if lidar_only:
+            return Scan(lidar_m=lidar.astype(np.float32), semantic=None)
         semantic = np.zeros(self.layout.num_segments, dtype=np.float32)
         seen = is_target_lut[uids[nb:] + 1]
         semantic[self.layout.semantic_segment[seen]] = 1.0

@@ -164,15 +164,18 @@ class Simulation:
 
     # -- sensing ----------------------------------------------------------------------------
 
-    def scan(self, lidar_noise_std_m: float | None = None, rng: np.random.Generator | None = None) -> Scan:
+    def scan(self, lidar_noise_std_m: float | None = None, rng: np.random.Generator | None = None,
+             semantic: bool = True) -> Scan:
         """Lidar and semantic vector at the current pose, from one ``rayTestBatch`` call.
 
         ``lidar_noise_std_m`` defaults to ``params.lidar.noise_std_m``; Gaussian noise is added
         to beams that hit something (misses read exactly the max range), then clipped to
         ``[0, max_range]``. ``rng`` defaults to the simulation's own seeded generator.
+        ``semantic=False`` casts the lidar beams only (a quarter of the rays; the lidar and the
+        noise drawn are the same) and returns ``semantic=None``.
         """
         noise = self.params.lidar.noise_std_m if lidar_noise_std_m is None else lidar_noise_std_m
-        starts, ends = self._caster.endpoints(*self._pose)
+        starts, ends = self._caster.endpoints(*self._pose, lidar_only=not semantic)
         hits = p.rayTestBatch(starts, ends, collisionFilterMask=WORLD_GROUP, physicsClientId=self.client_id)
         return self._caster.readout(
             hits, self.scene.is_target_lut, noise, rng if rng is not None else self.rng
