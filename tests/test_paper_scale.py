@@ -1,4 +1,4 @@
-"""The paper-scale run (deselected by default; `pytest -m paper_scale`, about 20-30 minutes on
+"""The paper-scale run (deselected by default; `pytest -m paper_scale`, about 8-10 minutes on
 2 cores): `bcnav stage run all` on the default params in a fresh project, ending with the report,
 and the method's headline numbers in the range the paper reports."""
 

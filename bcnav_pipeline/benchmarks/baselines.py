@@ -125,10 +125,11 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     from bcnav_pipeline.benchmarks.evaluate import _untrained_checkpoints
     from bcnav_pipeline.config import Params
-    from bcnav_pipeline.evaluation.jobs import _limit_threads
     from bcnav_pipeline.worlds import list_worlds
 
-    _limit_threads()  # as in an evaluation worker
+    import torch
+
+    torch.set_num_threads(1)  # as in an evaluation worker (run_job sets its kernels too)
     params = Params()
     worlds = args.worlds or list_worlds()
     with tempfile.TemporaryDirectory(prefix="bcnav-bench-baselines-") as tmp:

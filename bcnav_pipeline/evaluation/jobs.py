@@ -8,10 +8,11 @@ order whatever the executor, so the trials table is identical for any number of 
 
 from __future__ import annotations
 
+import contextlib
 import logging
 import math
 import os
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
 from typing import Any
@@ -175,17 +176,29 @@ def _policy(path: str) -> Any:
     return _POLICY_CACHE[key]
 
 
-def _limit_threads() -> None:
-    try:
-        import torch
+@contextlib.contextmanager
+def _small_model_kernels() -> Iterator[None]:
+    """One torch thread (a worker per core), and oneDNN off while the job runs: for these
+    batch-of-one forwards its per-call set-up costs more than the arithmetic (bc's convolution:
+    ~75 vs ~37 us), and training runs without it too (``training/loop.py``)."""
+    import torch
 
-        torch.set_num_threads(1)
-    except ImportError:  # pragma: no cover - torch is a core dependency
-        pass
+    torch.set_num_threads(1)
+    previous = torch.backends.mkldnn.enabled
+    torch.backends.mkldnn.enabled = False
+    try:
+        yield
+    finally:
+        torch.backends.mkldnn.enabled = previous
 
 
 def run_job(job: EvalJob) -> list[TrialRollout]:
     """Run a job's trials (in whatever process this is)."""
+    with _small_model_kernels():
+        return _run_job(job)
+
+
+def _run_job(job: EvalJob) -> list[TrialRollout]:
     from bcnav_pipeline.config import Params
     from bcnav_pipeline.evaluation import controllers as C
     from bcnav_pipeline.evaluation.rollout import (
@@ -197,7 +210,6 @@ def run_job(job: EvalJob) -> list[TrialRollout]:
         trial_rngs,
     )
 
-    _limit_threads()
     params = Params.model_validate(job.params)
     sim, stack = _world_runtime(job.world, params)
     world = sim.world
