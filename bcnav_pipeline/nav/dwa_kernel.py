@@ -14,17 +14,7 @@ import math
 
 import numpy as np
 
-try:  # numba is an optional accelerator
-    from numba import njit
-
-    AVAILABLE = True
-except ImportError:  # pragma: no cover - exercised only without numba
-    AVAILABLE = False
-
-    def njit(*_args, **_kwargs):  # type: ignore[no-redef]
-        def wrap(fn):
-            return fn
-        return wrap
+from bcnav_pipeline.numba_compat import AVAILABLE, njit  # noqa: F401 (AVAILABLE: re-exported)
 
 BLOCKED = -1
 NO_MOVE = -2

@@ -22,17 +22,7 @@ import math
 
 import numpy as np
 
-try:  # numba is an optional accelerator
-    from numba import njit
-
-    AVAILABLE = True
-except ImportError:  # pragma: no cover - exercised only without numba
-    AVAILABLE = False
-
-    def njit(*_args, **_kwargs):  # type: ignore[no-redef]
-        def wrap(fn):
-            return fn
-        return wrap
+from bcnav_pipeline.numba_compat import AVAILABLE, njit  # noqa: F401 (AVAILABLE: re-exported)
 
 #: (dy, dx) of the 8 neighbours; the global planner's 4 undirected steps, both ways.
 _STEPS = np.array([(0, 1), (1, 0), (1, 1), (1, -1), (0, -1), (-1, 0), (-1, -1), (-1, 1)],

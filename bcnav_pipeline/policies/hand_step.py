@@ -19,18 +19,7 @@ from typing import Protocol
 import numpy as np
 import torch
 
-try:
-    from numba import njit
-
-    AVAILABLE = True
-except ImportError:  # pragma: no cover - exercised only without numba
-    AVAILABLE = False
-
-    def njit(*_args, **_kwargs):  # type: ignore[no-redef]
-        def wrap(fn):
-            return fn
-
-        return wrap
+from bcnav_pipeline.numba_compat import AVAILABLE, njit
 
 
 class HandStep(Protocol):
