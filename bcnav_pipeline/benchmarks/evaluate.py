@@ -161,8 +161,11 @@ def bench_scale(params, checkpoints: Path, trials: int, worlds: list[str]) -> No
 
     from bcnav_pipeline.evaluation.jobs import run_job
 
-    jobs = _jobs(params, checkpoints, ["bc", "planner"], trials, worlds)
-    warmup = [dataclasses.replace(j, trials=(0,)) for j in jobs]
+    per_world = _jobs(params, checkpoints, ["bc", "planner"], trials, worlds)
+    warmup = [dataclasses.replace(j, trials=(0,)) for j in per_world]
+    # one job per trial, so the comparison measures the processes, not how evenly a few
+    # unequal jobs split over them
+    jobs = [dataclasses.replace(j, trials=(k,)) for j in per_world for k in j.trials]
     walls = {}
     for workers in (1, 2):
         t = time.perf_counter()
