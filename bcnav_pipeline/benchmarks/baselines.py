@@ -24,7 +24,6 @@ policy that collides sooner runs fewer ticks per trial, not cheaper ones).
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import math
 import statistics
 import tempfile
@@ -36,13 +35,12 @@ METHODS = ("bojarski", "pfeiffer")
 
 
 def bench_rollout(params, checkpoints: Path, trials: int, worlds: list[str], repeats: int) -> None:
-    from bcnav_pipeline.benchmarks.evaluate import _jobs, _totals
+    from bcnav_pipeline.benchmarks.evaluate import _jobs, _totals, _warm
     from bcnav_pipeline.evaluation.jobs import run_job
 
     for method in METHODS:
         jobs = _jobs(params, checkpoints, [method], trials, worlds)
-        for job in jobs:  # world and policy caches warm, as in a long-running worker
-            run_job(dataclasses.replace(job, trials=(0,)))
+        _warm(jobs)
         wall_s, cpu_s, ticks = [], [], 0
         for _ in range(repeats):
             start, start_cpu = time.perf_counter(), time.process_time()
@@ -123,11 +121,11 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--checkpoints", type=Path, default=None,
                         help="Folder of <method>/seed-0 checkpoints (default: untrained).")
     args = parser.parse_args(argv)
+    import torch
+
     from bcnav_pipeline.benchmarks.evaluate import _untrained_checkpoints
     from bcnav_pipeline.config import Params
     from bcnav_pipeline.worlds import list_worlds
-
-    import torch
 
     torch.set_num_threads(1)  # as in an evaluation worker (run_job sets its kernels too)
     params = Params()

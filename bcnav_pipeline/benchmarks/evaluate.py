@@ -75,6 +75,15 @@ def _jobs(params, checkpoints: Path, methods: list[str], trials: int, worlds: li
     return jobs
 
 
+def _warm(jobs) -> None:
+    """Run one trial of every job first: every world's simulation and nav stack built, every
+    policy loaded, as in a long-running worker."""
+    from bcnav_pipeline.evaluation.jobs import run_job
+
+    for job in jobs:
+        run_job(dataclasses.replace(job, trials=(0,)))
+
+
 def _totals(results) -> tuple[int, int, int]:
     rollouts = [r for rs in results for r in rs]
     return (len(rollouts), sum(r.record.decision_steps for r in rollouts),
@@ -85,8 +94,7 @@ def bench_rate(params, checkpoints: Path, trials: int, worlds: list[str]) -> Non
     from bcnav_pipeline.evaluation.jobs import run_job
 
     jobs = _jobs(params, checkpoints, ["bc"], trials, worlds)
-    for job in jobs:  # build every world's simulation and nav stack, load the policy, first
-        run_job(dataclasses.replace(job, trials=(0,)))
+    _warm(jobs)
     t = time.perf_counter()
     results = [run_job(j) for j in jobs]
     wall = time.perf_counter() - t
@@ -101,7 +109,7 @@ class _Timer:
     """Wraps a callable and adds up its wall time."""
 
     def __init__(self, fn) -> None:
-        self.fn, self.seconds, self.calls = fn, 0.0, 0
+        self.fn, self.seconds = fn, 0.0
 
     def __call__(self, *args, **kwargs):
         started = time.perf_counter()
@@ -109,7 +117,6 @@ class _Timer:
             return self.fn(*args, **kwargs)
         finally:
             self.seconds += time.perf_counter() - started
-            self.calls += 1
 
 
 def bench_breakdown(params, checkpoints: Path, trials: int, worlds: list[str]) -> None:
@@ -121,8 +128,7 @@ def bench_breakdown(params, checkpoints: Path, trials: int, worlds: list[str]) -
     from bcnav_pipeline.sim import Simulation
 
     jobs = _jobs(params, checkpoints, ["bc"], trials, worlds)
-    for job in jobs:
-        run_job(dataclasses.replace(job, trials=(0,)))
+    _warm(jobs)
     timers = {
         "scan": _Timer(Simulation.scan),
         "policy": _Timer(controllers.PolicyChooser.choose),
@@ -191,8 +197,7 @@ def bench_paper(params, checkpoints: Path, trials: int, worlds: list[str]) -> No
     per_trial = {}
     for method in methods:
         jobs = _jobs(params, checkpoints, [method], trials, worlds)
-        for job in jobs:  # world and policy caches warm, as in a long-running worker
-            run_job(dataclasses.replace(job, trials=(0,)))
+        _warm(jobs)
         t = time.perf_counter()
         results = [run_job(j) for j in jobs]
         per_trial[method] = (time.perf_counter() - t) / max(_totals(results)[0], 1)

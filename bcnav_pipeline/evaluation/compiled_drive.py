@@ -27,20 +27,19 @@ from typing import Any
 import numpy as np
 
 from bcnav_pipeline.nav import dwa_kernel
-from bcnav_pipeline.nav.local_planner import DWAPlanner, FollowResult
+from bcnav_pipeline.nav.local_planner import (
+    _PROGRESS_M,
+    DWAPlanner,
+    FollowResult,
+)
+from bcnav_pipeline.nav.local_planner import BLOCKED_PATIENCE_TICKS as _BLOCKED_PATIENCE_TICKS
+from bcnav_pipeline.numba_compat import AVAILABLE, njit
 from bcnav_pipeline.sim.kinematic import KinematicModel
 from bcnav_pipeline.worlds.geometry import CIRCLE_SHAPE
-
-njit = dwa_kernel.njit
-AVAILABLE = dwa_kernel.AVAILABLE
 
 # outcome codes of drive_kinematic, in the order of FollowResult's names
 OUTCOMES = ("stopped", "reached", "blocked", "timed_out", "collided")
 _STOPPED, _REACHED, _BLOCKED, _TIMED_OUT, _COLLIDED = range(5)
-
-# drive_to_waypoint's constants (same values; asserted in the tests)
-_PROGRESS_M = 0.05
-_BLOCKED_PATIENCE_TICKS = 5
 
 
 @njit(cache=True, nogil=True)
@@ -175,34 +174,32 @@ def drive_kinematic(
     return _TIMED_OUT, steps, v, w
 
 
-def supported(sim: Any, planner: DWAPlanner, pass_through_m: float = 0.0) -> bool:
-    """True when the compiled loop reproduces ``drive_to_waypoint`` for this pair."""
+def supported(sim: Any, planner: DWAPlanner) -> bool:
+    """True when the compiled loop reproduces ``drive_to_waypoint`` (without pass-through
+    waypoints) for this pair: numba, the planner's kernel and a kinematic simulator."""
     model = getattr(sim, "kinematic_model", None)
-    return (AVAILABLE and planner.use_kernel and pass_through_m == 0.0 and callable(model)
-            and model() is not None)
+    return AVAILABLE and planner.use_kernel and callable(model) and model() is not None
 
 
 def _planner_arrays(planner: DWAPlanner) -> tuple:
-    """The planner's fixed kernel arguments (cached on the planner per costmap)."""
+    """:meth:`DWAPlanner.kernel_constants` as the arrays :func:`drive_kinematic` takes (cached
+    on the planner per costmap), and the planner's window limits."""
+    map_args, tail = planner.kernel_constants()
     cached = getattr(planner, "_compiled_drive_args", None)
-    if cached is not None and cached[0] is planner.costmap:
+    if cached is not None and cached[0] is map_args:
         return cached[1]
-    cm, p, r = planner.costmap, planner.params, planner.robot
-    ny, nx = cm.cost.shape
+    t, off, clear_tab, cost_tab, inv, ox, oy, nx, ny = map_args
+    required, circle, tol, path_bias, heading_bias, obstacle_bias, centre, stuck, n_ang = tail
+    r = planner.robot
     args = (
-        planner._lin_grid, planner._ang_grid, planner._t_s, planner._offsets,
-        cm.clearance_table, cm.cost_table,
-        np.array([1.0 / cm.resolution_m, float(cm.origin_xy_m[0]), float(cm.origin_xy_m[1])]),
-        np.array([nx, ny], dtype=np.int64),
-        np.array([planner.required_clearance_m, planner.footprint.circle_radius_m,
-                  p.goal_tolerance_m, p.path_distance_bias, p.heading_bias,
-                  p.obstacle_cost_bias, 1e-3]),
-        np.array([-1 if planner._centre_circle is None else planner._centre_circle,
-                  p.angular_samples], dtype=np.int64),
+        planner._lin_grid, planner._ang_grid, t, off, clear_tab, cost_tab,
+        np.array([inv, ox, oy]), np.array([nx, ny], dtype=np.int64),
+        np.array([required, circle, tol, path_bias, heading_bias, obstacle_bias, stuck]),
+        np.array([centre, n_ang], dtype=np.int64),
         np.array([planner.control_dt_s, r.max_reverse_speed_mps, r.max_speed_mps,
                   r.max_yaw_rate_radps, r.max_accel_mps2, r.max_yaw_accel_radps2]),
     )
-    planner._compiled_drive_args = (cm, args)
+    planner._compiled_drive_args = (map_args, args)
     return args
 
 
@@ -226,13 +223,10 @@ def drive(
 ) -> CompiledFollow:
     """``drive_to_waypoint(planner, waypoint, pose, velocity, step, stop=within stop_radius_m
     of stop_xy_m)`` with the simulator's kinematic ``step``, compiled (module docstring)."""
-    from bcnav_pipeline.nav.local_planner import _STUCK_SPEED
-
     pose = np.asarray(pose, dtype=np.float64)
     goal = np.asarray(waypoint_xy_m, dtype=np.float64)[:2]
     (lin, ang, t, off, clear_tab, cost_tab, map_f, map_i, score_f, score_i,
      planner_limits) = _planner_arrays(planner)
-    assert score_f[6] == _STUCK_SPEED
     use_pot = planner.goal_costmap is not None
     pot_tab, pot_f, pot_i = planner._no_potential, np.array([1.0, 0.0, 0.0]), np.zeros(2, np.int64)
     dist_m = math.hypot(goal[0] - pose[0], goal[1] - pose[1])

@@ -142,8 +142,7 @@ def run_waypoint_trial(
     ``drive_to_waypoint`` loop (same trajectory, ~5x cheaper); False forces the Python loop."""
     from bcnav_pipeline.evaluation import compiled_drive
 
-    use_compiled = compiled_drive.supported(sim, stack.local_planner) if compiled is None else (
-        compiled and compiled_drive.supported(sim, stack.local_planner))
+    use_compiled = compiled is not False and compiled_drive.supported(sim, stack.local_planner)
     model = sim.kinematic_model() if use_compiled else None
     goal = np.asarray(goal_xy, dtype=np.float64)
     sim.set_pose(*start)

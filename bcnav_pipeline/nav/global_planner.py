@@ -67,11 +67,11 @@ class GlobalPlanner:
         # Graph nodes are the traversable cells only (about half of a built-up world), with
         # both edge directions stored so Dijkstra runs in directed mode (no symmetrising per
         # call): together ~2x faster than the plain full grid.
-        self._nodes = np.flatnonzero(self._traversable.ravel())
-        self._node_of = np.full(self._traversable.size, -1, dtype=np.int64)
-        self._node_of[self._nodes] = np.arange(len(self._nodes))
         self._compiled = self.potential_only and grid_dijkstra.AVAILABLE
-        if not self._compiled:
+        if not self._compiled:  # (the compiled search works on the grid itself)
+            self._nodes = np.flatnonzero(self._traversable.ravel())
+            self._node_of = np.full(self._traversable.size, -1, dtype=np.int64)
+            self._node_of[self._nodes] = np.arange(len(self._nodes))
             self._graph = self._build_graph()
 
     def _edge_weight_factors(self) -> np.ndarray:

@@ -50,6 +50,7 @@ _ROLLOUT_DT_S = 0.1
 _STUCK_SPEED = 1e-3
 _GOAL_MAP_MARGIN_M = 2.0
 _PROGRESS_M = 0.05
+BLOCKED_PATIENCE_TICKS = 5
 _PASS_RADIUS_M = 0.5
 
 
@@ -104,6 +105,7 @@ class DWAPlanner:
         self._v_buf = np.empty(len(self._lin_grid))
         self._kernel_args_for: Costmap | None = None
         self._kernel_map_args: tuple = ()
+        self._kernel_tail: tuple = ()
         self._w_buf = np.empty(len(self._lin_grid))
 
     # -- geometry ---------------------------------------------------------------------------
@@ -284,27 +286,37 @@ class DWAPlanner:
         return LocalCommand(0.0, 0.0, "blocked")
 
 
-    def _command_kernel(self, pose: np.ndarray, goal: np.ndarray,
-                        velocity: tuple[float, float]) -> LocalCommand:
-        """:meth:`command`'s scoring in the numba kernel (same result as the numpy code)."""
+    def kernel_constants(self) -> tuple[tuple, tuple]:
+        """:func:`dwa_kernel.score_tick`'s fixed arguments, built once per costmap:
+        ``(t, offsets, clearance_table, cost_table, 1/resolution, origin x, origin y, nx, ny)``
+        and the scoring tail ``(required clearance, circle radius, goal tolerance, path,
+        heading and obstacle biases, centre circle (-1: none), stuck speed, angular samples)``.
+        """
         cm = self.costmap
-        if self._kernel_args_for is not cm:  # the per-costmap kernel arguments, once
+        if self._kernel_args_for is not cm:
             ny, nx = cm.cost.shape
+            p = self.params
             self._kernel_map_args = (
                 self._t_s, self._offsets, cm.clearance_table, cm.cost_table,
                 1.0 / cm.resolution_m, float(cm.origin_xy_m[0]), float(cm.origin_xy_m[1]), nx, ny)
+            self._kernel_tail = (
+                self.required_clearance_m, self.footprint.circle_radius_m, p.goal_tolerance_m,
+                p.path_distance_bias, p.heading_bias, p.obstacle_cost_bias,
+                -1 if self._centre_circle is None else self._centre_circle, _STUCK_SPEED,
+                p.angular_samples)
             self._kernel_args_for = cm
+        return self._kernel_map_args, self._kernel_tail
+
+    def _command_kernel(self, pose: np.ndarray, goal: np.ndarray,
+                        velocity: tuple[float, float]) -> LocalCommand:
+        """:meth:`command`'s scoring in the numba kernel (same result as the numpy code)."""
+        map_args, tail = self.kernel_constants()
         pot, pinv, pox, poy, pnx, pny = self._no_potential, 1.0, 0.0, 0.0, 0, 0
         use_pot = self.goal_costmap is not None
         v, w = self._v_buf, self._w_buf
         args = (float(pose[0]), float(pose[1]), float(pose[2]), self._lin_grid, self._ang_grid,
                 *self._window_bounds(float(velocity[0]), float(velocity[1])), v, w,
-                *self._kernel_map_args, float(goal[0]), float(goal[1]))
-        p = self.params
-        tail = (self.required_clearance_m, self.footprint.circle_radius_m, p.goal_tolerance_m,
-                p.path_distance_bias, p.heading_bias, p.obstacle_cost_bias,
-                -1 if self._centre_circle is None else self._centre_circle, _STUCK_SPEED,
-                p.angular_samples)
+                *map_args, float(goal[0]), float(goal[1]))
         if use_pot and self._goal_map_for != (float(goal[0]), float(goal[1])):
             # Like the numpy code, build a new goal's map only when some arc is admissible
             # (it depends on the pose it is first built from).
@@ -349,7 +361,7 @@ def drive_to_waypoint(
     velocity: tuple[float, float],
     step: StepFn,
     stop: Callable[[np.ndarray], bool] | None = None,
-    blocked_patience_ticks: int = 5,
+    blocked_patience_ticks: int = BLOCKED_PATIENCE_TICKS,
     pass_through_m: float = 0.0,
 ) -> FollowResult:
     """Drive with ``planner`` until the waypoint is reached, the robot is blocked for

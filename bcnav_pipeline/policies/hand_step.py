@@ -9,7 +9,7 @@ few dozen plain tensor ops (and, for BC, a few compiled numba passes), and the t
 then makes the usual optimizer step.
 
 Shared here: the protocol, a 1-D convolution's patches on channels-last activations
-``(B, L, C)`` and their adjoint, and ``njit`` / ``AVAILABLE`` (numba, or a no-op without it).
+``(B, L, C)`` and their adjoint.
 """
 
 from __future__ import annotations

@@ -269,14 +269,12 @@ def checker_arrays(checker: FootprintCollisionChecker) -> CheckerArrays:
     else:
         i0 = j0 = 0
         ni = nj = 0
-    counts = np.zeros(ni * nj, dtype=np.int64)
     items: list[list[int]] = [[] for _ in range(ni * nj)]
     for (i, j), members in checker._grid.items():
-        if members:
+        if members:  # (empty cells may lie outside the span)
             items[(i - i0) * nj + (j - j0)] = list(members)
-            counts[(i - i0) * nj + (j - j0)] = len(members)
     cell_start = np.zeros(ni * nj + 1, dtype=np.int64)
-    np.cumsum(counts, out=cell_start[1:])
+    np.cumsum([len(members) for members in items], out=cell_start[1:])
     flat = [index for members in items for index in members]
     return CheckerArrays(
         footprint=np.array([checker.half_length_m, checker.half_width_m, checker.cell_m]),

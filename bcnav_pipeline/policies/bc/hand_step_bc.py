@@ -25,7 +25,8 @@ from typing import TYPE_CHECKING
 import numpy as np
 import torch
 
-from bcnav_pipeline.policies.hand_step import AVAILABLE, njit, set_grads
+from bcnav_pipeline.numba_compat import AVAILABLE, njit
+from bcnav_pipeline.policies.hand_step import set_grads
 from bcnav_pipeline.policies.layers import _BITS_PER_WORD, dropout_scale
 
 if TYPE_CHECKING:
