@@ -108,3 +108,19 @@ def test_window_keeps_world_coordinates():
     assert win.cost_at(np.array([1.0, 1.0])) == LETHAL  # off the window
     idx = win.flat_index(np.array([5.0, 100.0]), np.array([3.0, 3.0]))
     assert win.cost_table[idx].tolist() == [LETHAL, LETHAL]
+
+
+def test_cell_of_one_point_equals_the_array_path():
+    world = make_world([box("b", 5.0, 3.0, 1.0, 1.0)])
+    cm = build_costmap(world, CostmapParams(resolution_m=0.05), RobotParams())
+    win = cm.window(np.array([3.3, 1.7]), np.array([6.1, 4.4]))
+    rng = np.random.default_rng(0)
+    points = np.concatenate([rng.uniform(-2.0, 12.0, (300, 2)),
+                             np.array([[0.0, 0.0], [3.35, 1.75], [-0.0, 5.999999], [1e30, -1e30],
+                                       [np.nan, 1.0], [np.inf, 2.0]])])
+    for costmap in (cm, win):
+        for point in points:
+            with np.errstate(invalid="ignore"):  # NaN and inf: the array path's cast
+                one = costmap.cell_of(point)
+                batch = costmap.cell_of(point[None])
+            assert (int(one[0]), int(one[1])) == (int(batch[0][0]), int(batch[1][0])), point

@@ -11,6 +11,7 @@ import pytest
 
 from bcnav_pipeline.config import Params
 from bcnav_pipeline.nav import dwa_kernel
+from bcnav_pipeline.nav.costmap import Costmap
 from bcnav_pipeline.nav.local_planner import DWAPlanner
 from bcnav_pipeline.nav.stack import NavStack
 from bcnav_pipeline.worlds.model import Obstacle, SpawnRegion, World
@@ -63,3 +64,74 @@ def test_kernel_matches_numpy_reference(goal_map: bool) -> None:
             statuses.add(a.status)
             vel = (a.v_mps, a.omega_radps)
     assert statuses == {"driving", "reached", "blocked"}
+
+
+def _compare_on(costmap: Costmap, goal_costmap: Costmap | None, cases: int, seed: int,
+                lo_xy: tuple[float, float], hi_xy: tuple[float, float]) -> set[str]:
+    p = Params()
+    fast = DWAPlanner(costmap, p.nav.local, p.sim.robot, 0.1, goal_costmap=goal_costmap)
+    slow = DWAPlanner(costmap, p.nav.local, p.sim.robot, 0.1, goal_costmap=goal_costmap,
+                      use_kernel=False)
+    rng = np.random.default_rng(seed)
+    statuses = set()
+    for case in range(cases):
+        pose = np.array([rng.uniform(lo_xy[0], hi_xy[0]), rng.uniform(lo_xy[1], hi_xy[1]),
+                         rng.uniform(-4, 4)])
+        ang = pose[2] + rng.uniform(-2.0, 2.0)
+        wp = pose[:2] + rng.uniform(0.1, 3.0) * np.array([math.cos(ang), math.sin(ang)])
+        vel = (float(rng.uniform(0, 1)), float(rng.uniform(-1.5, 1.5)))
+        fast.reset()
+        slow.reset()
+        for _ in range(3):
+            a = fast.command(pose, vel, wp)
+            b = slow.command(pose, vel, wp)
+            assert (a.v_mps, a.omega_radps, a.status) == (b.v_mps, b.omega_radps, b.status), (
+                case, pose, vel, wp)
+            statuses.add(a.status)
+            vel = (a.v_mps, a.omega_radps)
+    return statuses
+
+
+def _field_costmap(clearance: np.ndarray, res_m: float = 0.05) -> Costmap:
+    ny, nx = clearance.shape
+    cost = np.where(clearance < 0.4, 253, np.where(clearance < 0.6, 120, 0)).astype(np.uint8)
+    return Costmap(cost=cost, clearance_m=clearance.astype(np.float32),
+                   distance_m=(clearance + 0.07).astype(np.float32), resolution_m=res_m,
+                   size_xy_m=(nx * res_m, ny * res_m))
+
+
+def test_clearance_bounds_of_a_built_costmap():
+    p = Params()
+    cm = NavStack.build(WORLD, p.nav, p.sim).local_planner.costmap
+    lip, zero_cost_m = dwa_kernel.clearance_bounds(cm.clearance_m, cm.cost, cm.resolution_m)
+    # a distance transform changes by at most one cell per cell step: the octile factor alone
+    assert lip == pytest.approx(math.sqrt(4.0 - 2.0 * math.sqrt(2.0)), rel=1e-4)
+    assert zero_cost_m == pytest.approx(float(cm.clearance_m[cm.cost > 0].max()))
+    assert (cm.cost[cm.clearance_m > zero_cost_m] == 0).all()
+    inf_field = np.array([[1.0, np.inf], [1.0, 1.0]])
+    assert dwa_kernel.clearance_bounds(inf_field, np.zeros((2, 2)), 0.05)[0] == math.inf
+    assert dwa_kernel.clearance_bounds(np.ones((3, 3)), np.zeros((3, 3)), 0.05) == (0.0, -math.inf)
+
+
+def test_kernel_matches_reference_where_lookups_are_skipped_or_not():
+    """Skipping only drops lookups whose outcome is known: the commands stay identical on a
+    smooth field with no lethal border (the map edge, i.e. the off-map sentinel, is the
+    nearest obstacle), on a rough field (large lip: hardly anything skipped) and with the
+    goal map."""
+    ny, nx = 160, 240
+    yy, xx = np.mgrid[0:ny, 0:nx] * 0.05
+    smooth = np.minimum(np.hypot(xx - 6.0, yy - 4.0), 9.0)  # open except a post at (6, 4)
+    smooth = np.maximum(smooth - 0.3, 0.0)
+    cm = _field_costmap(smooth)
+    lip, _ = dwa_kernel.clearance_bounds(cm.clearance_m, cm.cost, cm.resolution_m)
+    assert lip < 1.2  # the fast path is active here
+    statuses = _compare_on(cm, None, 250, seed=4, lo_xy=(0.0, 0.0), hi_xy=(12.0, 8.0))
+    assert {"driving", "blocked"} <= statuses
+    rough = smooth + np.random.default_rng(5).uniform(0.0, 0.5, smooth.shape)
+    rough_cm = _field_costmap(rough)
+    assert dwa_kernel.clearance_bounds(rough_cm.clearance_m, rough_cm.cost, 0.05)[0] > 5.0
+    _compare_on(rough_cm, None, 150, seed=6, lo_xy=(0.0, 0.0), hi_xy=(12.0, 8.0))
+    p = Params()
+    stack = NavStack.build(WORLD, p.nav, p.sim)
+    _compare_on(stack.local_planner.costmap, stack.local_planner.goal_costmap, 200, seed=7,
+                lo_xy=(0.0, 0.0), hi_xy=(10.0, 6.0))

@@ -91,7 +91,10 @@ def first_hit(x: float, y: float, yaw: float, footprint: np.ndarray, grid: np.nd
     return -1
 
 
-@njit(cache=True, nogil=True)
+# Not cached on disk: numba keys a cached function on its own file only, so a cached copy
+# would keep an outdated inlined score_tick after dwa_kernel.py changes (compiling costs
+# ~1 s once per process; score_tick itself stays cached).
+@njit(cache=False, nogil=True)
 def drive_kinematic(
     state: np.ndarray, waypoint: np.ndarray, stop: np.ndarray,
     limits: np.ndarray, loop: np.ndarray,
@@ -140,7 +143,8 @@ def drive_kinematic(
         w_hi = _pymin(p_yaw, w + max_yaw_accel * p_dt)
         best = dwa_kernel.score_tick(
             x, y, yaw, lin, ang, v_lo, v_hi, w_lo, w_hi, v_buf, w_buf, t, off, clear_tab,
-            cost_tab, map_f[0], map_f[1], map_f[2], map_i[0], map_i[1], gx, gy, use_pot,
+            cost_tab, map_f[0], map_f[1], map_f[2], map_i[0], map_i[1], map_f[3], map_f[4],
+            gx, gy, use_pot,
             pot_tab, pot_f[0], pot_f[1], pot_f[2], pot_i[0], pot_i[1], score_f[0], score_f[1],
             score_f[2], score_f[3], score_f[4], score_f[5], score_i[0], score_f[6], score_i[1])
         if best < 0:
@@ -188,12 +192,12 @@ def _planner_arrays(planner: DWAPlanner) -> tuple:
     cached = getattr(planner, "_compiled_drive_args", None)
     if cached is not None and cached[0] is map_args:
         return cached[1]
-    t, off, clear_tab, cost_tab, inv, ox, oy, nx, ny = map_args
+    t, off, clear_tab, cost_tab, inv, ox, oy, nx, ny, lip, zero_cost_m = map_args
     required, circle, tol, path_bias, heading_bias, obstacle_bias, centre, stuck, n_ang = tail
     r = planner.robot
     args = (
         planner._lin_grid, planner._ang_grid, t, off, clear_tab, cost_tab,
-        np.array([inv, ox, oy]), np.array([nx, ny], dtype=np.int64),
+        np.array([inv, ox, oy, lip, zero_cost_m]), np.array([nx, ny], dtype=np.int64),
         np.array([required, circle, tol, path_bias, heading_bias, obstacle_bias, stuck]),
         np.array([centre, n_ang], dtype=np.int64),
         np.array([planner.control_dt_s, r.max_reverse_speed_mps, r.max_speed_mps,

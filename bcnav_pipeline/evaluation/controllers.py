@@ -73,12 +73,17 @@ class PolicyChooser:
         self.masked = masked
         self.masked_choices = 0
         self.fallback_choices = 0
+        # the compiled one-state forward (a weight snapshot), when the policy has one
+        make_kernel = getattr(policy, "eval_kernel", None)
+        self._kernel = make_kernel() if make_kernel is not None else None
 
     def reset(self) -> None:
         pass
 
     def scores(self, stacked: StackedState) -> np.ndarray:
         """Class logits, shape (L,)."""
+        if self._kernel is not None:
+            return self._kernel.logits(stacked.f_l, stacked.f_c, stacked.f_B, stacked.f_D)
         import torch
 
         policy = self.policy

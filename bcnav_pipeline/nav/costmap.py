@@ -61,6 +61,12 @@ class Costmap:
         xy = np.asarray(xy_m, dtype=np.float64)
         ny, nx = self.cost.shape
         ox, oy = self.origin_xy_m
+        if xy.shape == (2,):  # one point (the goal map's, per decision): the same in scalars
+            fx = (float(xy[0]) - ox) / self.resolution_m
+            fy = (float(xy[1]) - oy) / self.resolution_m
+            if math.isfinite(fx) and math.isfinite(fy) and max(abs(fx), abs(fy)) < 2.0**62:
+                return (np.int64(min(max(math.floor(fx), 0), nx - 1)),
+                        np.int64(min(max(math.floor(fy), 0), ny - 1)))
         ix = np.clip(np.floor((xy[..., 0] - ox) / self.resolution_m).astype(np.int64), 0, nx - 1)
         iy = np.clip(np.floor((xy[..., 1] - oy) / self.resolution_m).astype(np.int64), 0, ny - 1)
         return ix, iy

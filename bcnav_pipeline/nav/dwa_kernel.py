@@ -1,10 +1,12 @@
 """Optional numba fast path of :meth:`DWAPlanner.command` (one control tick's scoring).
 
 :func:`score_tick` rolls out every sampled ``(v, omega)`` arc, looks up footprint clearance,
-goal distance and cost, and returns the selected sample, in one compiled loop without
-temporary arrays. It mirrors the numpy reference in :mod:`bcnav_pipeline.nav.local_planner`
-operation by operation (same formulas, same float32 comparisons, first minimum on ties), so
-both give identical commands; ``tests/test_nav_dwa_kernel.py`` checks that. ``AVAILABLE`` is
+goal distance and cost, and returns the selected sample, in one compiled loop. It mirrors
+the numpy reference in :mod:`bcnav_pipeline.nav.local_planner` operation by operation (same
+formulas, same float32 comparisons, first minimum on ties), so both give identical commands;
+``tests/test_nav_dwa_kernel.py`` checks that. It leaves out only work whose result cannot
+change the choice: lookups bounded by the clearance field (:func:`clearance_bounds`) and the
+heading term of arcs whose score without it is already too high. ``AVAILABLE`` is
 False when numba is not installed; the planner then uses the numpy reference.
 """
 
@@ -18,6 +20,9 @@ from bcnav_pipeline.numba_compat import AVAILABLE, njit  # noqa: F401 (AVAILABLE
 
 BLOCKED = -1
 NO_MOVE = -2
+_SKIP_MARGIN_M = 1e-6  # rounding margin of the lookup-skipping bounds [m]
+# the longest octile (8-connected) path between two cells over their straight distance
+_OCTILE_PER_EUCLID = math.sqrt(4.0 - 2.0 * math.sqrt(2.0))
 
 
 @njit(cache=True, nogil=True)
@@ -36,7 +41,7 @@ def score_tick(
     v_lo: float, v_hi: float, w_lo: float, w_hi: float, v: np.ndarray, w: np.ndarray,
     t: np.ndarray,
     off: np.ndarray, clear_tab: np.ndarray, cost_tab: np.ndarray,
-    inv: float, ox: float, oy: float, nx: int, ny: int,
+    inv: float, ox: float, oy: float, nx: int, ny: int, lip: float, zero_cost_m: float,
     gx: float, gy: float, use_pot: bool, pot_tab: np.ndarray,
     pinv: float, pox: float, poy: float, pnx: int, pny: int,
     required_m: float, circle_m: float, tol_m: float,
@@ -45,7 +50,14 @@ def score_tick(
 ) -> int:
     """Index of the chosen sample, ``BLOCKED`` (no admissible arc at all) or ``NO_MOVE``
     (the best admissible arc does not move). Fills ``v``, ``w`` with the window's samples
-    (``DWAPlanner._window`` from its bounds and the unit grids ``lin``, ``ang``)."""
+    (``DWAPlanner._window`` from its bounds and the unit grids ``lin``, ``ang``).
+
+    ``lip`` and ``zero_cost_m`` (:func:`clearance_bounds`) let it skip lookups whose outcome
+    is already known: a circle's clearance only matters through ``>=`` comparisons with the two
+    thresholds, and a cell's clearance bounds that of every cell within reach, so a footprint
+    whose centre cell is clear enough passes without its other circles being looked up, and
+    when the start cell is clear enough every arc passes (and, past ``zero_cost_m``, costs 0)
+    without any lookup. Same result, fewer lookups in open space."""
     n_s, n_k, n_c = v.shape[0], t.shape[0], off.shape[0]
     w_mid, w_half = (w_lo + w_hi) / 2.0, (w_hi - w_lo) / 2.0
     for s in range(n_s):
@@ -63,12 +75,32 @@ def score_tick(
     thr1 = np.float32(min(circle_m, now_m))
     base_cost = cost_tab[_flat(x0 + c0 * off[centre], y0 + s0 * off[centre], inv, ox, oy, nx, ny)
                          if centre >= 0 else _flat(x0, y0, inv, ox, oy, nx, ny)]
+    # Lookup skipping (docstring). A point's cell clearance minus lip * (distance + cell
+    # diagonal) bounds the clearance of the cell of any point that far away; the bounds hold
+    # only for points on the map, hence the inner box.
+    cell_m = 1.0 / inv
+    diag_m = math.sqrt(2.0) * cell_m
+    max_off = 0.0
+    for c in range(n_c):
+        max_off = max(max_off, abs(off[c]))
+    thr_hi = float(max(thr0, thr1)) + _SKIP_MARGIN_M
+    point_skip = thr_hi + lip * (max_off + diag_m)
+    lo_x, hi_x = ox + max_off + cell_m, ox + nx * cell_m - max_off - cell_m
+    lo_y, hi_y = oy + max_off + cell_m, oy + ny * cell_m - max_off - cell_m
+    reach_m = max(abs(v_lo), abs(v_hi)) * t[n_k - 1]
+    start_clear = float(clear_tab[_flat(x0, y0, inv, ox, oy, nx, ny)])
+    start_inside = (lo_x + reach_m <= x0 <= hi_x - reach_m) and (
+        lo_y + reach_m <= y0 <= hi_y - reach_m)
+    all_clear = start_inside and (
+        start_clear - lip * (reach_m + max_off + diag_m) >= thr_hi)
+    all_free = all_clear and (
+        start_clear - lip * (reach_m + max_off + diag_m) > zero_cost_m + _SKIP_MARGIN_M)
     # sin/cos of the headings depend on omega only: a sample whose omega equals that of the
     # sample n_ang before it (the window repeats the omega samples for every v) reads the
     # headings of the first sample with that omega (its row ``root[s]`` of the tables)
     sin_tab = np.empty((n_s, n_k))
     cos_tab = np.empty((n_s, n_k))
-    filled = np.zeros(n_s, dtype=np.int64)  # how many steps of a root row are computed
+    filled = np.ones(n_s, dtype=np.int64)  # how many steps of a root row are computed
     root = np.empty(n_s, dtype=np.int64)
     clearance = np.empty(n_s, dtype=np.float32)
     gd = np.empty((n_s, n_k - 1))
@@ -84,11 +116,13 @@ def score_tick(
         root[s] = rs
         straight = abs(ws) < 1e-6
         r = vs / (1.0 if straight else ws)
-        cmin = np.float32(np.inf)
-        cmax = 0
+        # step 0 is the current pose: its circles' clearance is now32, its centre's cost
+        # base_cost (the lookups made above)
+        cmin = now32
+        cmax = int(base_cost)
         tx = x0
         ty = y0
-        for k in range(n_k):
+        for k in range(1, n_k):
             tk = t[k]
             if k >= filled[rs]:
                 th = th0 + ws * tk
@@ -104,29 +138,39 @@ def score_tick(
             else:
                 tx = x0 + r * (sin_th - s0)
                 ty = y0 - r * (cos_th - c0)
-            for c in range(n_c):
-                i = _flat(tx + cos_th * off[c], ty + sin_th * off[c], inv, ox, oy, nx, ny)
-                cl = clear_tab[i]
-                cmin = min(cmin, cl)
-                if c == centre:
-                    cc = cost_tab[i]
-                    cmax = max(cmax, cc)
+            if not all_free:
+                # the centre circle's cell (the arc point's when there is none) gives the cost
+                if centre >= 0:
+                    i0 = _flat(tx + cos_th * off[centre], ty + sin_th * off[centre],
+                               inv, ox, oy, nx, ny)
+                else:
+                    i0 = _flat(tx, ty, inv, ox, oy, nx, ny)
+                cmax = max(cmax, cost_tab[i0])
+                if not all_clear:
+                    cl0 = clear_tab[i0]
+                    if cl0 >= point_skip and lo_x <= tx <= hi_x and lo_y <= ty <= hi_y:
+                        if centre >= 0:
+                            cmin = min(cmin, cl0)
+                    else:
+                        for c in range(n_c):
+                            if c == centre:
+                                cl = cl0
+                            else:
+                                cl = clear_tab[_flat(tx + cos_th * off[c], ty + sin_th * off[c],
+                                                     inv, ox, oy, nx, ny)]
+                            cmin = min(cmin, cl)
             if cmin < thr1:
                 break
-            if centre < 0:
-                cc = cost_tab[_flat(tx, ty, inv, ox, oy, nx, ny)]
-                cmax = max(cmax, cc)
-            if k > 0:
-                dx, dy = gx - tx, gy - ty
-                e = math.sqrt(dx * dx + dy * dy)
-                eu[s, k - 1] = e
-                if use_pot:
-                    p = pot_tab[_flat(tx, ty, pinv, pox, poy, pnx, pny)]
-                    gd[s, k - 1] = p
-                    if math.isfinite(p):
-                        any_pot = True
-                else:
-                    gd[s, k - 1] = e
+            dx, dy = gx - tx, gy - ty
+            e = math.sqrt(dx * dx + dy * dy)
+            eu[s, k - 1] = e
+            if use_pot:
+                p = pot_tab[_flat(tx, ty, pinv, pox, poy, pnx, pny)]
+                gd[s, k - 1] = p
+                if math.isfinite(p):
+                    any_pot = True
+            else:
+                gd[s, k - 1] = e
         clearance[s] = cmin
         if cmin < thr1:
             continue
@@ -166,7 +210,14 @@ def score_tick(
             break
     if not admissible:
         return BLOCKED
-    score = np.empty(n_s)
+    # score = (path term + heading_bias * heading error) + obstacle term. The heading error
+    # (two atan2, a sin and a cos) is computed lazily: with it left out, a score is a lower
+    # bound of the full one (float addition is monotone, heading_bias >= 0), and an arc
+    # whose bound is already above the best full score cannot be chosen.
+    score = np.empty(n_s)  # the full score where ``exact``, else the lower bound
+    exact = np.ones(n_s, dtype=np.bool_)
+    path_term = np.empty(n_s)
+    obstacle_term = np.empty(n_s)
     for s in range(n_s):
         if clearance[s] < thr1:
             score[s] = np.inf
@@ -183,19 +234,63 @@ def score_tick(
                 g = e
             gd[s, k] = g
             gmin = min(gmin, g)
-        h = 0.0
-        if along > tol_m:  # the heading error counts only away from the waypoint
-            bearing = math.atan2(gy - end_y[s], gx - end_x[s]) - (th0 + w[s] * t[n_k - 1])
-            h = abs(math.atan2(math.sin(bearing), math.cos(bearing)))
-        score[s] = (path_bias * min(gd[s, n_k - 2], gmin + tol_m) + heading_bias * h
-                    + obstacle_bias * obstacle[s])
+        path_term[s] = path_bias * min(gd[s, n_k - 2], gmin + tol_m)
+        obstacle_term[s] = obstacle_bias * obstacle[s]
+        # the heading error counts only away from the waypoint
+        exact[s] = along <= tol_m
+        score[s] = path_term[s] + heading_bias * 0.0 + obstacle_term[s]
+        if not exact[s] and not heading_bias >= 0.0:
+            score[s] = _full_score(s, path_term, obstacle_term, heading_bias, gx, gy, end_x,
+                                   end_y, th0, w, t[n_k - 1])
+            exact[s] = True
     for thr in (thr0, thr1):
-        best = -1
-        best_score = np.inf
-        for s in range(n_s):
-            if clearance[s] >= thr and (best < 0 or score[s] < best_score):
-                best, best_score = s, score[s]
+        while True:
+            # the first lowest value among the admissible arcs; a bound is made exact and the
+            # scan repeated, until the lowest value is a full score (the full scores' argmin)
+            best = -1
+            best_score = np.inf
+            for s in range(n_s):
+                if clearance[s] >= thr and (best < 0 or score[s] < best_score):
+                    best, best_score = s, score[s]
+            if best < 0 or exact[best]:
+                break
+            score[best] = _full_score(best, path_term, obstacle_term, heading_bias, gx, gy,
+                                      end_x, end_y, th0, w, t[n_k - 1])
+            exact[best] = True
         if best >= 0 and math.isfinite(best_score) and (
                 abs(v[best]) >= stuck or abs(w[best]) >= stuck):
             return best
     return NO_MOVE
+
+
+def clearance_bounds(clearance_m: np.ndarray, cost: np.ndarray, resolution_m: float
+                     ) -> tuple[float, float]:
+    """``(lip, zero_cost_m)`` of a costmap for :func:`score_tick`'s lookup skipping, measured
+    on its own tables (no assumption about how they were made).
+
+    ``lip``: the clearance of two cells whose centres are ``d`` apart differs by at most
+    ``lip * d``: the largest change between 8-neighbours per metre of their distance, times
+    the longest octile path per unit straight distance (inf when the grid holds a non-finite
+    value: nothing is skipped). ``zero_cost_m``: every cell with a clearance above it has cost
+    0 (-inf when no cell has a cost)."""
+    c = np.asarray(clearance_m, dtype=np.float64)
+    steps = [np.abs(np.diff(c, axis=0)) / resolution_m, np.abs(np.diff(c, axis=1)) / resolution_m,
+             np.abs(c[1:, 1:] - c[:-1, :-1]) / (math.sqrt(2.0) * resolution_m),
+             np.abs(c[1:, :-1] - c[:-1, 1:]) / (math.sqrt(2.0) * resolution_m)]
+    if not np.isfinite(c).all():
+        lip = math.inf
+    else:
+        lip = max((float(s.max()) for s in steps if s.size), default=0.0) * _OCTILE_PER_EUCLID
+    costly = c[np.asarray(cost) > 0]
+    zero_cost_m = float(costly.max()) if costly.size else -math.inf
+    return lip, zero_cost_m
+
+
+@njit(cache=True, nogil=True)
+def _full_score(s: int, path_term: np.ndarray, obstacle_term: np.ndarray, heading_bias: float,
+                gx: float, gy: float, end_x: np.ndarray, end_y: np.ndarray, th0: float,
+                w: np.ndarray, horizon_s: float) -> float:
+    """Arc ``s``'s score with its heading error (what the numpy reference computes)."""
+    bearing = math.atan2(gy - end_y[s], gx - end_x[s]) - (th0 + w[s] * horizon_s)
+    h = abs(math.atan2(math.sin(bearing), math.cos(bearing)))
+    return path_term[s] + heading_bias * h + obstacle_term[s]

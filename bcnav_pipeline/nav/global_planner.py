@@ -125,14 +125,17 @@ class GlobalPlanner:
         goal_cell = self._flat(goal_xy_m)
         if goal_cell == self._goal_cell:
             return
-        potential = np.full(self._traversable.size, np.inf)
-        predecessors = np.full(self._traversable.size, _NO_PREDECESSOR, dtype=np.int64)
         source = self._nearest_traversable(goal_cell, snap_radius_m)
+        predecessors = None  # (the compiled search serves potential_only: no plans)
+        if not self._compiled:
+            predecessors = np.full(self._traversable.size, _NO_PREDECESSOR, dtype=np.int64)
         if source is not None and self._compiled:
             potential = grid_dijkstra.potential(self._traversable, self._edge_weight_factors(),
                                                 self.costmap.resolution_m, source)
-        elif source is not None:
-            assert self._graph is not None
+        else:
+            potential = np.full(self._traversable.size, np.inf)
+        if source is not None and not self._compiled:
+            assert self._graph is not None and predecessors is not None
             pot_nodes, pred_nodes = dijkstra(
                 self._graph, directed=True, indices=int(self._node_of[source]),
                 return_predecessors=True,

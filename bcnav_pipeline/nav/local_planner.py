@@ -17,9 +17,11 @@ The goal distance is, as in base_local_planner's goal map, the cost-to-go of a s
 Dijkstra from the waypoint over a window around robot and waypoint (built once per waypoint on
 the planning costmap), so arcs are not drawn into dead ends behind corners; without a
 ``goal_costmap`` it is Euclidean. This is the hot path of generation and evaluation: with numba
-installed each tick runs in one compiled loop (:mod:`bcnav_pipeline.nav.dwa_kernel`: ~25-40 us,
-~8-12x the numpy code; arcs that fall below the clearance threshold are dropped early and the
-headings are computed once per omega sample), else all trajectories are scored at once in numpy
+installed each tick runs in one compiled loop (:mod:`bcnav_pipeline.nav.dwa_kernel`: ~20 us
+inside the evaluation's drive loop, ~10-20x the numpy code; arcs that fall below the clearance
+threshold are dropped early, the headings are computed once per omega sample, lookups whose
+outcome the clearance field already bounds are skipped, and the heading term is computed only
+for arcs that can still win), else all trajectories are scored at once in numpy
 (~250-450 us); both give bit-identical commands (``use_kernel=False`` forces numpy). ``command(..., pass_through_m=...)`` scores against a point beyond an
 intermediate waypoint so the robot does not brake for it.
 
@@ -288,8 +290,9 @@ class DWAPlanner:
 
     def kernel_constants(self) -> tuple[tuple, tuple]:
         """:func:`dwa_kernel.score_tick`'s fixed arguments, built once per costmap:
-        ``(t, offsets, clearance_table, cost_table, 1/resolution, origin x, origin y, nx, ny)``
-        and the scoring tail ``(required clearance, circle radius, goal tolerance, path,
+        ``(t, offsets, clearance_table, cost_table, 1/resolution, origin x, origin y, nx, ny,
+        lip, zero_cost_m)`` (the last two: :func:`dwa_kernel.clearance_bounds`) and the scoring
+        tail ``(required clearance, circle radius, goal tolerance, path,
         heading and obstacle biases, centre circle (-1: none), stuck speed, angular samples)``.
         """
         cm = self.costmap
@@ -298,7 +301,8 @@ class DWAPlanner:
             p = self.params
             self._kernel_map_args = (
                 self._t_s, self._offsets, cm.clearance_table, cm.cost_table,
-                1.0 / cm.resolution_m, float(cm.origin_xy_m[0]), float(cm.origin_xy_m[1]), nx, ny)
+                1.0 / cm.resolution_m, float(cm.origin_xy_m[0]), float(cm.origin_xy_m[1]), nx, ny,
+                *dwa_kernel.clearance_bounds(cm.clearance_m, cm.cost, cm.resolution_m))
             self._kernel_tail = (
                 self.required_clearance_m, self.footprint.circle_radius_m, p.goal_tolerance_m,
                 p.path_distance_bias, p.heading_bias, p.obstacle_cost_bias,

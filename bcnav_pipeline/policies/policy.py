@@ -47,6 +47,13 @@ class Policy(nn.Module):
         factory = getattr(self.model, "hand_step", None)
         return factory() if factory is not None else None
 
+    def eval_kernel(self) -> Any:
+        """The model's compiled one-state eval forward, if it has one: an object whose
+        ``logits(...)`` takes a stacked state's numpy arrays (a snapshot of the current weights;
+        see :mod:`bcnav_pipeline.policies.bc.eval_kernel_bc`), else ``None``."""
+        factory = getattr(self.model, "eval_kernel", None)
+        return factory(self.processor) if factory is not None else None
+
     @torch.no_grad()
     def predict(self, columns: Columns) -> torch.Tensor:
         """Actions for each row of ``columns``, in eval mode (no dropout).

@@ -5,9 +5,10 @@ from __future__ import annotations
 import torch
 from torch import nn
 
-from bcnav_pipeline.policies.bc import hand_step_bc
+from bcnav_pipeline.policies.bc import eval_kernel_bc, hand_step_bc
 from bcnav_pipeline.policies.bc.configuration_bc import BCConfig
 from bcnav_pipeline.policies.layers import FastDropout, FastMaxPool1d
+from bcnav_pipeline.policies.processor_base import Processor
 
 
 class BCModel(nn.Module):
@@ -66,6 +67,12 @@ class BCModel(nn.Module):
         """This model's training step without autograd (same loss and gradients, several times
         faster); ``None`` where it does not apply (see :func:`hand_step_bc.supports`)."""
         return hand_step_bc.BCHandStep(self) if hand_step_bc.supports(self) else None
+
+    def eval_kernel(self, processor: Processor) -> eval_kernel_bc.BCEvalKernel | None:
+        """This model's compiled eval-mode forward for one stacked state, the processor's
+        standardisation included (a snapshot of the weights); ``None`` without numba."""
+        return eval_kernel_bc.BCEvalKernel(self, processor) if eval_kernel_bc.supports(self) \
+            else None
 
     @staticmethod
     def loss(output: torch.Tensor, target: torch.Tensor) -> torch.Tensor:

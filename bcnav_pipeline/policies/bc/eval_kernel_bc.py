@@ -1,0 +1,133 @@
+"""The BC model's eval-mode forward for one stacked state, compiled (no torch per call).
+
+Evaluation asks the bc model for one waypoint class per decision. Through torch, that batch of
+one costs ~0.1 ms alone and ~0.3 ms inside a rollout (the dispatcher's code and the weights
+leave the caches between decisions); here it is one numba call on the state's numpy arrays,
+with the processor's standardisation folded in:
+
+* the lidar and distance stacks standardised in float32 as
+  :func:`~bcnav_pipeline.policies.processor_base.standardise_with` computes them;
+* both conv branches (circular padding, the grouped convolution of :class:`BCModel`), bias,
+  max-pool and ReLU, into the dense layer's input in :class:`BCModel`'s order (lidar units,
+  semantic units, bearing stack, distance stack);
+* the dense head.
+
+The arithmetic is float32 like torch's, but summed in another order, so logits agree to
+float32 rounding (~1e-6 relative), not bit for bit; ``tests/test_policies_eval_kernel.py``
+checks the logits and that the chosen class matches the torch model's on real and random
+states. The weights are copied when the kernel is built: a kernel does not see later training.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from bcnav_pipeline.constants import OBS_DISTANCE_STACK, OBS_LIDAR_STACK
+from bcnav_pipeline.numba_compat import AVAILABLE, njit
+
+if TYPE_CHECKING:
+    from bcnav_pipeline.policies.bc.modeling_bc import BCModel
+    from bcnav_pipeline.policies.processor_base import Processor
+
+
+@njit(cache=True, nogil=True)
+def _logits(lidar: np.ndarray, semantic: np.ndarray, bearing: np.ndarray, distance: np.ndarray,
+            scalars: np.ndarray, conv_w: np.ndarray, conv_b: np.ndarray, head_w: np.ndarray,
+            head_b: np.ndarray, pool: int, padded: np.ndarray, conv: np.ndarray,
+            features: np.ndarray) -> np.ndarray:
+    """Logits ``(classes,)`` float32; ``scalars = [lidar mean, lidar std, distance mean,
+    distance std]`` (float32); ``padded (2 m, n + k - 1)``, ``conv (n,)`` and ``features``
+    are scratch."""
+    m, n = lidar.shape
+    k = conv_w.shape[2]
+    pad = k // 2
+    lidar_mean, lidar_std, dist_mean, dist_std = scalars[0], scalars[1], scalars[2], scalars[3]
+    for c in range(m):
+        for p in range(n):
+            padded[c, pad + p] = (lidar[c, p] - lidar_mean) / lidar_std
+            padded[m + c, pad + p] = semantic[c, p]
+    for row in range(2 * m):
+        for j in range(pad):
+            padded[row, j] = padded[row, n + j]
+            padded[row, n + pad + j] = padded[row, pad + j]
+    channels = conv_w.shape[0]
+    units = channels // 2
+    windows = n // pool
+    for o in range(channels):
+        group = o // units
+        for p in range(n):
+            conv[p] = conv_b[o]
+        for c in range(m):
+            source = padded[group * m + c]
+            for j in range(k):
+                weight = conv_w[o, c, j]
+                for p in range(n):
+                    conv[p] += weight * source[p + j]
+        for q in range(windows):
+            best = conv[q * pool]
+            for i in range(1, pool):
+                best = max(best, conv[q * pool + i])
+            features[o * windows + q] = max(best, np.float32(0.0))
+    at = channels * windows
+    for c in range(m):
+        for b in range(bearing.shape[1]):
+            features[at] = bearing[c, b]
+            at += 1
+    for c in range(m):
+        features[at] = (distance[c] - dist_mean) / dist_std
+        at += 1
+    return np.dot(head_w, features) + head_b
+
+
+def supports(model: BCModel) -> bool:
+    """True when numba is installed (the kernel is compiled; in plain Python it would be far
+    slower than torch)."""
+    return AVAILABLE and model.feature_size(model.config) == model.head.in_features
+
+
+class BCEvalKernel:
+    """``logits(f_l, f_c, f_B, f_D)``: the eval-mode logits of one stacked state (module doc)."""
+
+    def __init__(self, model: BCModel, processor: Processor) -> None:
+        import torch
+
+        with torch.no_grad():
+            self._conv_w = model.conv.weight.detach().to(torch.float32).numpy().copy()
+            self._conv_b = model.conv.bias.detach().to(torch.float32).numpy().copy()
+            self._head_w = model.head.weight.detach().to(torch.float32).numpy().copy()
+            self._head_b = model.head.bias.detach().to(torch.float32).numpy().copy()
+        self._scalars = np.array([_scalar(processor.stats, OBS_LIDAR_STACK, "mean"),
+                                  _scalar(processor.stats, OBS_LIDAR_STACK, "std"),
+                                  _scalar(processor.stats, OBS_DISTANCE_STACK, "mean"),
+                                  _scalar(processor.stats, OBS_DISTANCE_STACK, "std")],
+                                 dtype=np.float32)
+        config = model.config
+        self._pool = int(config.pool_size)
+        self._shape = (config.stack_size, config.num_segments)
+        self._padded = np.zeros((2 * config.stack_size,
+                                 config.num_segments + config.kernel_size - 1), np.float32)
+        self._conv = np.zeros(config.num_segments, np.float32)
+        self._features = np.zeros(model.head.in_features, np.float32)
+
+    def logits(self, f_l: np.ndarray, f_c: np.ndarray, f_B: np.ndarray, f_D: np.ndarray
+               ) -> np.ndarray:
+        if f_l.shape != self._shape or f_c.shape != self._shape:
+            raise ValueError(f"expected lidar and semantic stacks of shape {self._shape}, got "
+                             f"{f_l.shape} and {f_c.shape}")
+        return _logits(_f32(f_l), _f32(f_c), _f32(f_B), _f32(f_D), self._scalars, self._conv_w,
+                       self._conv_b, self._head_w, self._head_b, self._pool, self._padded,
+                       self._conv, self._features)
+
+
+def _f32(x: np.ndarray) -> np.ndarray:
+    return np.ascontiguousarray(x, dtype=np.float32)
+
+
+def _scalar(stats: dict, name: str, field: str) -> float:
+    """The one value of a scalar stat (the bc processor standardises with scalars)."""
+    values = np.asarray(stats[name][field], dtype=np.float32).reshape(-1)
+    if values.size != 1:
+        raise ValueError(f"stat {name!r} {field}: expected one value, got {values.size}")
+    return float(values[0])
