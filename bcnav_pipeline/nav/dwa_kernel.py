@@ -101,6 +101,10 @@ def score_tick(
     sin_tab = np.empty((n_s, n_k))
     cos_tab = np.empty((n_s, n_k))
     filled = np.ones(n_s, dtype=np.int64)  # how many steps of a root row are computed
+    # the headings advance by omega * dt per step: rotate (sin, cos) by that angle
+    dt = t[1] - t[0]
+    rot_s = np.empty(n_s)
+    rot_c = np.empty(n_s)
     root = np.empty(n_s, dtype=np.int64)
     clearance = np.empty(n_s, dtype=np.float32)
     gd = np.empty((n_s, n_k - 1))
@@ -114,6 +118,11 @@ def score_tick(
         src = s - n_ang if s >= n_ang and w[s - n_ang] == ws else s
         rs = root[src] if src != s else s
         root[s] = rs
+        if rs == s:
+            sin_tab[s, 0] = s0
+            cos_tab[s, 0] = c0
+            rot_s[s] = math.sin(ws * dt)
+            rot_c[s] = math.cos(ws * dt)
         straight = abs(ws) < 1e-6
         r = vs / (1.0 if straight else ws)
         # step 0 is the current pose: its circles' clearance is now32, its centre's cost
@@ -125,9 +134,7 @@ def score_tick(
         for k in range(1, n_k):
             tk = t[k]
             if k >= filled[rs]:
-                th = th0 + ws * tk
-                sin_tab[rs, k] = math.sin(th)
-                cos_tab[rs, k] = math.cos(th)
+                _rotate(sin_tab, cos_tab, rot_s, rot_c, rs, k)
                 filled[rs] = k + 1
             sin_th = sin_tab[rs, k]
             cos_th = cos_tab[rs, k]
@@ -194,9 +201,7 @@ def score_tick(
                     ty = y0 + (v[s] * tk) * s0
                 else:
                     if k >= filled[rs]:
-                        th = th0 + ws * tk
-                        sin_tab[rs, k] = math.sin(th)
-                        cos_tab[rs, k] = math.cos(th)
+                        _rotate(sin_tab, cos_tab, rot_s, rot_c, rs, k)
                         filled[rs] = k + 1
                     tx = x0 + r * (sin_tab[rs, k] - s0)
                     ty = y0 - r * (cos_tab[rs, k] - c0)
@@ -284,6 +289,15 @@ def clearance_bounds(clearance_m: np.ndarray, cost: np.ndarray, resolution_m: fl
     costly = c[np.asarray(cost) > 0]
     zero_cost_m = float(costly.max()) if costly.size else -math.inf
     return lip, zero_cost_m
+
+
+@njit(cache=True, nogil=True)
+def _rotate(sin_tab: np.ndarray, cos_tab: np.ndarray, rot_s: np.ndarray, rot_c: np.ndarray,
+            row: int, k: int) -> None:
+    # step k's heading from step k - 1's, as DWAPlanner's numpy reference computes it
+    sp, cp = sin_tab[row, k - 1], cos_tab[row, k - 1]
+    sin_tab[row, k] = sp * rot_c[row] + cp * rot_s[row]
+    cos_tab[row, k] = cp * rot_c[row] - sp * rot_s[row]
 
 
 @njit(cache=True, nogil=True)

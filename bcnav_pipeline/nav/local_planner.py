@@ -229,7 +229,7 @@ class DWAPlanner:
         # Constant-velocity arcs, (S, K); sin/cos of the headings serve the footprint too.
         t = self._t_s[None, :]
         th = th0 + w[:, None] * t
-        sin_th, cos_th = np.sin(th), np.cos(th)
+        sin_th, cos_th = arc_headings(th0, w, self._t_s)
         straight = np.abs(w) < 1e-6
         r = (v / np.where(straight, 1.0, w))[:, None]
         s0, c0 = math.sin(th0), math.cos(th0)
@@ -343,6 +343,27 @@ class DWAPlanner:
 
 
 _atan2 = np.frompyfunc(math.atan2, 2, 1)
+_sin = np.frompyfunc(math.sin, 1, 1)
+_cos = np.frompyfunc(math.cos, 1, 1)
+
+
+def arc_headings(th0: float, omega: np.ndarray, t_s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``(sin, cos)`` of the headings ``th0 + omega * t`` of constant-velocity arcs at the
+    uniform rollout times ``t_s``, shape ``(len(omega), len(t_s))``: step by step, rotating the
+    previous step's pair by ``omega * dt`` (libm's sin and cos of that angle), so the numba
+    kernel, which does the same, gets the same bits; within ~1e-15 of ``np.sin(th)``."""
+    n_k = len(t_s)
+    sin_th = np.empty((len(omega), n_k))
+    cos_th = np.empty((len(omega), n_k))
+    sin_th[:, 0], cos_th[:, 0] = math.sin(th0), math.cos(th0)
+    if n_k > 1:
+        step = omega * (t_s[1] - t_s[0])
+        rot_s, rot_c = _sin(step).astype(np.float64), _cos(step).astype(np.float64)
+        for k in range(1, n_k):
+            sp, cp = sin_th[:, k - 1], cos_th[:, k - 1]
+            sin_th[:, k] = sp * rot_c + cp * rot_s
+            cos_th[:, k] = cp * rot_c - sp * rot_s
+    return sin_th, cos_th
 
 
 @dataclass(frozen=True)
