@@ -12,7 +12,7 @@ import pytest
 from bcnav_pipeline.config import Params
 from bcnav_pipeline.nav import dwa_kernel
 from bcnav_pipeline.nav.costmap import Costmap
-from bcnav_pipeline.nav.local_planner import DWAPlanner
+from bcnav_pipeline.nav.local_planner import DWAPlanner, arc_headings
 from bcnav_pipeline.nav.stack import NavStack
 from bcnav_pipeline.worlds.model import Obstacle, SpawnRegion, World
 
@@ -135,3 +135,15 @@ def test_kernel_matches_reference_where_lookups_are_skipped_or_not():
     stack = NavStack.build(WORLD, p.nav, p.sim)
     _compare_on(stack.local_planner.costmap, stack.local_planner.goal_costmap, 200, seed=7,
                 lo_xy=(0.0, 0.0), hi_xy=(10.0, 6.0))
+
+
+def test_arc_headings_follow_the_angles_to_rounding():
+    t = 0.1 * np.arange(16)
+    omega = np.linspace(-1.9, 1.9, 15)
+    for th0 in (-3.1, -0.4, 0.0, 1.2, 3.13):
+        sin_th, cos_th = arc_headings(th0, omega, t)
+        th = th0 + omega[:, None] * t[None, :]
+        assert sin_th.shape == cos_th.shape == (15, 16)
+        np.testing.assert_allclose(sin_th, np.sin(th), rtol=0, atol=1e-14)
+        np.testing.assert_allclose(cos_th, np.cos(th), rtol=0, atol=1e-14)
+        assert sin_th[:, 0].tolist() == [math.sin(th0)] * 15
