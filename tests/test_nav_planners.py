@@ -193,3 +193,31 @@ def test_pass_through_waypoint_is_crossed_at_speed():
     assert stop_result.outcome == pass_result.outcome == "reached"
     assert pass_speeds[-1] > 0.8 > stop_speeds[-1]  # no braking for an intermediate waypoint
     assert len(pass_speeds) < len(stop_speeds)
+
+
+def test_goal_map_equals_the_potential_only_global_planner():
+    """The compiled goal map gives GlobalPlanner(potential_only=True)'s floats, snapped goals
+    (inside an obstacle) and goals with nothing traversable near them included."""
+    from bcnav_pipeline.nav import grid_dijkstra
+    from bcnav_pipeline.nav.global_planner import GlobalPlanner, goal_map
+
+    if not grid_dijkstra.AVAILABLE:
+        pytest.skip("numba not installed")
+    world = make_world([wall("split", 5.0, 2.0, 0.2, 4.0), wall("box", 2.5, 4.0, 0.8, 0.8)])
+    p = Params()
+    goal_costmap = NavStack.build(world, p.nav, p.sim).local_planner.goal_costmap
+    rng = np.random.default_rng(0)
+    kinds = set()
+    for _ in range(120):
+        lo = rng.uniform(0.0, 7.0, 2)
+        window = goal_costmap.window(lo, lo + rng.uniform(0.5, 4.0, 2))
+        goal = lo + rng.uniform(0.0, 4.0, 2)
+        planner = GlobalPlanner(window, cost_weight=3.0, potential_only=True)
+        planner.set_goal(goal)
+        got = goal_map(window, goal, 3.0)
+        assert got.costmap is window
+        np.testing.assert_array_equal(got.potential_table, planner.potential_table)
+        source = planner._source_cell
+        kinds.add("none" if source is None else "goal" if source == planner._flat(goal)
+                  else "snapped")
+    assert kinds == {"none", "goal", "snapped"}

@@ -215,6 +215,35 @@ class GlobalPlanner:
         return int(flat[int(np.argmin(pot))])
 
 
+@dataclass(frozen=True)
+class GoalMap:
+    """A goal's cost-to-go potential on a (window) costmap: the local planner's goal map.
+    ``potential_table`` holds one value per flat cell plus a trailing inf for points off the
+    map (index it with ``costmap.flat_index``)."""
+
+    costmap: Costmap
+    potential_table: np.ndarray
+
+
+def goal_map(costmap: Costmap, goal_xy_m: np.ndarray, cost_weight: float,
+             snap_radius_m: float = 0.5) -> GoalMap:
+    """The potential of ``GlobalPlanner(costmap, cost_weight, potential_only=True)`` after
+    ``set_goal(goal_xy_m, snap_radius_m)``: with numba one compiled call
+    (:func:`grid_dijkstra.goal_potential_table`, the same floats without the planner's set-up
+    per goal), else through the planner."""
+    if not grid_dijkstra.AVAILABLE:
+        planner = GlobalPlanner(costmap, cost_weight=cost_weight, potential_only=True)
+        planner.set_goal(goal_xy_m, snap_radius_m)
+        return GoalMap(costmap, planner.potential_table)
+    ix, iy = costmap.cell_of(np.asarray(goal_xy_m, dtype=np.float64))
+    goal_cell = int(iy) * costmap.shape[1] + int(ix)
+    snap_cells = int(np.ceil(snap_radius_m / costmap.resolution_m))
+    table = grid_dijkstra.goal_potential_table(
+        costmap.cost, costmap.distance_m, float(cost_weight), 0.0, goal_cell, snap_cells,
+        grid_dijkstra._STEPS, grid_dijkstra.step_lengths_m(costmap.resolution_m))
+    return GoalMap(costmap, table)
+
+
 def lookahead_point(path_xy_m: np.ndarray, position_xy_m: np.ndarray, lookahead_m: float
                     ) -> np.ndarray:
     """The first plan point, after the one nearest to ``position_xy_m``, at least

@@ -24,6 +24,9 @@ import numpy as np
 
 from bcnav_pipeline.numba_compat import AVAILABLE, njit  # noqa: F401 (AVAILABLE: re-exported)
 
+_INSCRIBED = 253  # costmap.INSCRIBED (not imported: costmap imports scipy.ndimage)
+_MAX_NON_OBSTACLE = 252.0  # costmap.MAX_NON_OBSTACLE
+
 #: (dy, dx) of the 8 neighbours; the global planner's 4 undirected steps, both ways.
 _STEPS = np.array([(0, 1), (1, 0), (1, 1), (1, -1), (0, -1), (-1, 0), (-1, -1), (-1, 1)],
                   dtype=np.int64)
@@ -109,3 +112,39 @@ def potential(traversable: np.ndarray, weight: np.ndarray, resolution_m: float,
         raise ValueError(f"resolution_m must be positive, got {resolution_m}")
     return grid_potential(np.ascontiguousarray(traversable), np.ascontiguousarray(weight),
                           _STEPS, step_lengths_m(resolution_m), int(source))
+
+
+@njit(cache=True, nogil=True)
+def goal_potential_table(cost: np.ndarray, distance_m: np.ndarray, cost_weight: float,
+                         min_clearance_m: float, goal_cell: int, snap_cells: int,
+                         steps: np.ndarray, lengths_m: np.ndarray) -> np.ndarray:
+    """What ``GlobalPlanner(costmap, cost_weight, min_clearance_m, potential_only=True)`` and
+    ``set_goal`` then ``potential_table`` give, in one call: traversable cells (cost below
+    INSCRIBED, ``distance_m >= min_clearance_m``), weights ``1 + cost_weight * cost / 252``,
+    the goal cell or, when it is not traversable, the nearest traversable cell within
+    ``snap_cells`` (the first of the closest in row-major order), then :func:`grid_potential`
+    from it; flat, plus a trailing inf (all inf when there is no source)."""
+    ny, nx = cost.shape
+    traversable = np.empty((ny, nx), dtype=np.bool_)
+    weight = np.empty((ny, nx))
+    threshold = np.float32(min_clearance_m)
+    for iy in range(ny):
+        for ix in range(nx):
+            c = cost[iy, ix]
+            traversable[iy, ix] = c < _INSCRIBED and distance_m[iy, ix] >= threshold
+            weight[iy, ix] = 1.0 + cost_weight * float(c) / _MAX_NON_OBSTACLE
+    table = np.full(ny * nx + 1, np.inf)
+    cx, cy = goal_cell % nx, goal_cell // nx
+    source = -1
+    if traversable[cy, cx]:
+        source = goal_cell
+    else:
+        best_d2 = snap_cells * snap_cells + 1
+        for y in range(max(0, cy - snap_cells), min(ny, cy + snap_cells + 1)):
+            for x in range(max(0, cx - snap_cells), min(nx, cx + snap_cells + 1)):
+                d2 = (x - cx) ** 2 + (y - cy) ** 2
+                if traversable[y, x] and d2 < best_d2:
+                    source, best_d2 = y * nx + x, d2
+    if source >= 0:
+        table[:ny * nx] = grid_potential(traversable, weight, steps, lengths_m, source)
+    return table

@@ -43,7 +43,7 @@ from bcnav_pipeline.config import LocalPlannerParams, RobotParams
 from bcnav_pipeline.nav import dwa_kernel
 from bcnav_pipeline.nav.costmap import INSCRIBED, Costmap
 from bcnav_pipeline.nav.footprint import Footprint
-from bcnav_pipeline.nav.global_planner import GlobalPlanner
+from bcnav_pipeline.nav.global_planner import GoalMap, goal_map
 
 Status = Literal["driving", "reached", "blocked"]
 Outcome = Literal["reached", "blocked", "timed_out", "collided", "stopped"]
@@ -85,7 +85,7 @@ class DWAPlanner:
         self.costmap = costmap
         self.goal_costmap = goal_costmap
         self.cost_weight = cost_weight
-        self._goal_map: GlobalPlanner | None = None
+        self._goal_map: GoalMap | None = None
         self._goal_map_for: tuple[float, float] | None = None
         self._pass_through_for: tuple[float, float] | None = None
         self._pass_through = np.zeros(2)
@@ -171,7 +171,7 @@ class DWAPlanner:
         # Unreachable cells: keep them ordered by Euclidean distance, behind every reachable one.
         return np.where(np.isfinite(pot), pot, 1e3 + euclid)
 
-    def _ensure_goal_map(self, pose: np.ndarray, goal: np.ndarray) -> GlobalPlanner:
+    def _ensure_goal_map(self, pose: np.ndarray, goal: np.ndarray) -> GoalMap:
         """The goal map of ``goal`` (built on the first call for a new goal)."""
         assert self.goal_costmap is not None
         key = (float(goal[0]), float(goal[1]))
@@ -179,8 +179,7 @@ class DWAPlanner:
             lo = np.minimum(pose[:2], goal) - _GOAL_MAP_MARGIN_M
             hi = np.maximum(pose[:2], goal) + _GOAL_MAP_MARGIN_M
             window = self.goal_costmap.window(lo, hi)
-            self._goal_map = GlobalPlanner(window, cost_weight=self.cost_weight, potential_only=True)
-            self._goal_map.set_goal(goal)
+            self._goal_map = goal_map(window, goal, self.cost_weight)
             self._goal_map_for = key
         assert self._goal_map is not None
         return self._goal_map
