@@ -14,7 +14,7 @@ from bcnav_pipeline.evaluation import compiled_drive as CD
 from bcnav_pipeline.evaluation import controllers as C
 from bcnav_pipeline.evaluation import rollout as R
 from bcnav_pipeline.nav import local_planner as LP
-from bcnav_pipeline.nav.global_planner import GlobalPlanner
+from bcnav_pipeline.nav.global_planner import GlobalPlanner, goal_map
 from bcnav_pipeline.nav.stack import NavStack
 from bcnav_pipeline.sim import Simulation
 from bcnav_pipeline.worlds import load_world
@@ -69,9 +69,8 @@ def test_goal_map_potential_matches_scipy_bit_for_bit(urban) -> None:
         goal = pose + rng.normal(0.0, 2.0, 2)
         window = planning.window(np.minimum(pose, goal) - 2, np.maximum(pose, goal) + 2)
         reference = GlobalPlanner(window, cost_weight=3.0)
-        compiled = GlobalPlanner(window, cost_weight=3.0, potential_only=True)
+        compiled = goal_map(window, goal, 3.0)
         reference.set_goal(goal)
-        compiled.set_goal(goal)
         assert np.array_equal(reference.potential_table, compiled.potential_table)
         reachable += int(np.isfinite(compiled.potential_table).sum() > 100)
     assert reachable > 30

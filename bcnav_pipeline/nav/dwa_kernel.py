@@ -91,10 +91,10 @@ def score_tick(
     start_clear = float(clear_tab[_flat(x0, y0, inv, ox, oy, nx, ny)])
     start_inside = (lo_x + reach_m <= x0 <= hi_x - reach_m) and (
         lo_y + reach_m <= y0 <= hi_y - reach_m)
-    all_clear = start_inside and (
-        start_clear - lip * (reach_m + max_off + diag_m) >= thr_hi)
-    all_free = all_clear and (
-        start_clear - lip * (reach_m + max_off + diag_m) > zero_cost_m + _SKIP_MARGIN_M)
+    # the least clearance any cell an arc's circles touch can have
+    reach_clear = start_clear - lip * (reach_m + max_off + diag_m)
+    all_clear = start_inside and reach_clear >= thr_hi
+    all_free = all_clear and reach_clear > zero_cost_m + _SKIP_MARGIN_M
     # sin/cos of the headings depend on omega only: a sample whose omega equals that of the
     # sample n_ang before it (the window repeats the omega samples for every v) reads the
     # headings of the first sample with that omega (its row ``root[s]`` of the tables)

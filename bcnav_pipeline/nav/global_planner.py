@@ -50,9 +50,8 @@ class GlobalPlanner:
     cost_weight: float = 3.0
     min_clearance_m: float = 0.0
     potential_only: bool = False
-    """True: :meth:`set_goal` computes the potential only (with the compiled grid search of
-    :mod:`.grid_dijkstra` when numba is installed: no graph, ~10x cheaper on a small window),
-    so :meth:`plan` is unavailable. The local planner's goal map uses this."""
+    """True: :meth:`set_goal` computes the potential only, so :meth:`plan` is unavailable
+    (:func:`goal_map` without numba; with numba it skips the planner altogether)."""
     _graph: sp.csr_matrix | None = field(default=None, init=False, repr=False)
     _goal_cell: int | None = field(default=None, init=False, repr=False)
     _potential: np.ndarray | None = field(default=None, init=False, repr=False)
@@ -67,12 +66,10 @@ class GlobalPlanner:
         # Graph nodes are the traversable cells only (about half of a built-up world), with
         # both edge directions stored so Dijkstra runs in directed mode (no symmetrising per
         # call): together ~2x faster than the plain full grid.
-        self._compiled = self.potential_only and grid_dijkstra.AVAILABLE
-        if not self._compiled:  # (the compiled search works on the grid itself)
-            self._nodes = np.flatnonzero(self._traversable.ravel())
-            self._node_of = np.full(self._traversable.size, -1, dtype=np.int64)
-            self._node_of[self._nodes] = np.arange(len(self._nodes))
-            self._graph = self._build_graph()
+        self._nodes = np.flatnonzero(self._traversable.ravel())
+        self._node_of = np.full(self._traversable.size, -1, dtype=np.int64)
+        self._node_of[self._nodes] = np.arange(len(self._nodes))
+        self._graph = self._build_graph()
 
     def _edge_weight_factors(self) -> np.ndarray:
         """Per cell: ``1 + cost_weight * cost / 252`` (an edge weighs its length times the
@@ -125,17 +122,11 @@ class GlobalPlanner:
         goal_cell = self._flat(goal_xy_m)
         if goal_cell == self._goal_cell:
             return
+        potential = np.full(self._traversable.size, np.inf)
+        predecessors = np.full(self._traversable.size, _NO_PREDECESSOR, dtype=np.int64)
         source = self._nearest_traversable(goal_cell, snap_radius_m)
-        predecessors = None  # (the compiled search serves potential_only: no plans)
-        if not self._compiled:
-            predecessors = np.full(self._traversable.size, _NO_PREDECESSOR, dtype=np.int64)
-        if source is not None and self._compiled:
-            potential = grid_dijkstra.potential(self._traversable, self._edge_weight_factors(),
-                                                self.costmap.resolution_m, source)
-        else:
-            potential = np.full(self._traversable.size, np.inf)
-        if source is not None and not self._compiled:
-            assert self._graph is not None and predecessors is not None
+        if source is not None:
+            assert self._graph is not None
             pot_nodes, pred_nodes = dijkstra(
                 self._graph, directed=True, indices=int(self._node_of[source]),
                 return_predecessors=True,

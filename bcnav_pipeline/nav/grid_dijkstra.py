@@ -11,14 +11,15 @@ addition of the same two doubles, and a minimum does not depend on the order the
 are met. These equations have one solution (take the smallest cell where two solutions differ:
 its best neighbour is smaller still, so agrees, and then so does the cell), so any search that
 stops at a solution, here a label-correcting one, returns Dijkstra's floats.
-``tests/test_evaluate_compiled_drive.py`` checks it on real windows. ``AVAILABLE`` is False
-without numba (the caller then uses scipy).
+``tests/test_evaluate_compiled_drive.py`` checks it on real windows. :func:`goal_potential_table`
+adds the planner's traversability, weights and goal snapping (the local planner's goal map,
+:func:`~bcnav_pipeline.nav.global_planner.goal_map`). ``AVAILABLE`` is False without numba
+(the caller then uses scipy).
 """
 
 from __future__ import annotations
 
 import functools
-import math
 
 import numpy as np
 
@@ -103,15 +104,6 @@ def grid_potential(traversable: np.ndarray, weight: np.ndarray, steps: np.ndarra
         for ix in range(nx):
             out[iy * nx + ix] = dist[(iy + 1) * px + ix + 1]
     return out
-
-
-def potential(traversable: np.ndarray, weight: np.ndarray, resolution_m: float,
-              source: int) -> np.ndarray:
-    """:func:`grid_potential` with the global planner's steps (see the module docstring)."""
-    if not math.isfinite(resolution_m) or resolution_m <= 0:
-        raise ValueError(f"resolution_m must be positive, got {resolution_m}")
-    return grid_potential(np.ascontiguousarray(traversable), np.ascontiguousarray(weight),
-                          _STEPS, step_lengths_m(resolution_m), int(source))
 
 
 @njit(cache=True, nogil=True)

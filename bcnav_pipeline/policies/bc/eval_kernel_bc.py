@@ -84,7 +84,7 @@ def _logits(lidar: np.ndarray, semantic: np.ndarray, bearing: np.ndarray, distan
 def supports(model: BCModel) -> bool:
     """True when numba is installed (the kernel is compiled; in plain Python it would be far
     slower than torch)."""
-    return AVAILABLE and model.feature_size(model.config) == model.head.in_features
+    return AVAILABLE
 
 
 class BCEvalKernel:
