@@ -46,13 +46,26 @@ def class_to_robot_waypoint(cls: int, params: ActionParams) -> np.ndarray:
     return robot_waypoints(params)[_check_class(cls, params)]
 
 
+# The frame changes are written out element by element rather than as a 2x2 matrix product: a
+# product goes through BLAS, whose kernel (and use of fused multiply-adds) depends on the CPU,
+# so its last bits would too. These formulas give the same floats everywhere, and the scalar
+# form (robot_point_to_world) the same floats as the array form.
+
+
+def robot_point_to_world(px_m: float, py_m: float, x_m: float, y_m: float, yaw_rad: float
+                         ) -> tuple[float, float]:
+    """One robot-frame point to the world frame of a robot at ``(x_m, y_m, yaw_rad)``."""
+    c, s = math.cos(yaw_rad), math.sin(yaw_rad)
+    return px_m * c - py_m * s + x_m, px_m * s + py_m * c + y_m
+
+
 def robot_to_world(points_xy: np.ndarray, pose_xyyaw: np.ndarray) -> np.ndarray:
     """Robot-frame points (2,) or (N, 2) [m] to world-frame points of the same shape."""
     pts = np.asarray(points_xy, dtype=np.float64)
     x, y, yaw = (float(v) for v in pose_xyyaw)
     c, s = math.cos(yaw), math.sin(yaw)
-    rot = np.array([[c, -s], [s, c]])
-    return pts @ rot.T + np.array([x, y])
+    px, py = pts[..., 0], pts[..., 1]
+    return np.stack([px * c - py * s + x, px * s + py * c + y], axis=-1)
 
 
 def world_to_robot(points_xy: np.ndarray, pose_xyyaw: np.ndarray) -> np.ndarray:
@@ -60,8 +73,8 @@ def world_to_robot(points_xy: np.ndarray, pose_xyyaw: np.ndarray) -> np.ndarray:
     pts = np.asarray(points_xy, dtype=np.float64)
     x, y, yaw = (float(v) for v in pose_xyyaw)
     c, s = math.cos(yaw), math.sin(yaw)
-    rot_inv = np.array([[c, s], [-s, c]])
-    return (pts - np.array([x, y])) @ rot_inv.T
+    dx, dy = pts[..., 0] - x, pts[..., 1] - y
+    return np.stack([dx * c + dy * s, dy * c - dx * s], axis=-1)
 
 
 def class_to_world_waypoint(cls: int, pose_xyyaw: np.ndarray, params: ActionParams) -> np.ndarray:

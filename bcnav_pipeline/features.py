@@ -30,6 +30,8 @@ DEFAULT_BEARING_BINS = 20
 
 def wrap_angle_rad(angle_rad: float | np.ndarray) -> float | np.ndarray:
     """Wrap to (-pi, pi]."""
+    if isinstance(angle_rad, float):  # (np.float64 too) Python's % is np.mod's: same floats
+        return math.pi - (float(-angle_rad + math.pi) % (2 * math.pi))
     wrapped = np.mod(-np.asarray(angle_rad, dtype=np.float64) + math.pi, 2 * math.pi)
     out = math.pi - wrapped
     return float(out) if np.ndim(out) == 0 else out
@@ -38,12 +40,11 @@ def wrap_angle_rad(angle_rad: float | np.ndarray) -> float | np.ndarray:
 def goal_features(pose_xyyaw: np.ndarray, goal_xy: np.ndarray) -> tuple[float, float]:
     """Goal bearing [rad] in (-pi, pi] (CCW from the heading, 0 = dead ahead, +pi/2 = on the
     left) and Euclidean distance [m] from the robot at ``pose_xyyaw`` to ``goal_xy``."""
-    x, y, yaw = (float(v) for v in pose_xyyaw)
-    dx, dy = float(goal_xy[0]) - x, float(goal_xy[1]) - y
+    dx, dy = float(goal_xy[0]) - float(pose_xyyaw[0]), float(goal_xy[1]) - float(pose_xyyaw[1])
     distance_m = math.hypot(dx, dy)
     if distance_m == 0.0:
         return 0.0, 0.0
-    return float(wrap_angle_rad(math.atan2(dy, dx) - yaw)), distance_m
+    return wrap_angle_rad(math.atan2(dy, dx) - float(pose_xyyaw[2])), distance_m
 
 
 def bearing_bin(bearing_rad: float, bins: int = DEFAULT_BEARING_BINS) -> int:
@@ -181,7 +182,10 @@ class StateStack:
         self._f_B = np.zeros((self.m, self.bearing_bins), dtype=np.float32)
         self._f_D = np.zeros(self.m, dtype=np.float32)
 
-    def push(self, state: State) -> StackedState:
+    def push(self, state: State, copy: bool = True) -> StackedState:
+        """The stack after adding ``state``: copies, or with ``copy=False`` views of the
+        stack's own buffers (valid until the next push or reset; for a caller that only reads
+        them at once, such as a rollout's policy)."""
         lidar = np.asarray(state.lidar_m, dtype=np.float32)
         semantic = np.asarray(state.semantic, dtype=np.float32)
         if lidar.shape != (self.num_beams,) or semantic.shape != (self.num_beams,):
@@ -195,6 +199,8 @@ class StateStack:
         self._f_c[0] = semantic
         self._f_B[0] = encode_bearing(state.bearing_rad, self.bearing_bins)
         self._f_D[0] = state.distance_m
+        if not copy:
+            return StackedState(f_l=self._f_l, f_c=self._f_c, f_B=self._f_B, f_D=self._f_D)
         return self.current()
 
     def current(self) -> StackedState:

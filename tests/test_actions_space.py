@@ -11,6 +11,7 @@ from bcnav_pipeline.actions import (
     nearest_class,
     nearest_class_to_angle,
     nearest_class_world,
+    robot_point_to_world,
     robot_to_world,
     robot_waypoints,
     rotate_class,
@@ -59,6 +60,26 @@ def test_world_robot_round_trip_single_and_batch():
     np.testing.assert_allclose(robot_to_world(world_to_robot(pts, pose), pose), pts, atol=1e-12)
     np.testing.assert_allclose(world_to_robot(pose[:2], pose), [0.0, 0.0], atol=1e-12)
     assert world_to_robot(pts[0], pose).shape == (2,)
+
+
+def test_frame_changes_are_the_written_out_formulas_in_every_form():
+    """No matrix product (BLAS, whose last bits depend on the CPU): the scalar, single-point
+    and batch forms give the same floats, and those of the formulas written here."""
+    rng = np.random.default_rng(3)
+    pts = rng.normal(0.0, 2.0, (500, 2))
+    for x, y, yaw in zip(rng.normal(0, 20, 50), rng.normal(0, 20, 50), rng.uniform(-4, 4, 50)):
+        pose = np.array([x, y, yaw])
+        c, s = math.cos(yaw), math.sin(yaw)
+        batch = robot_to_world(pts, pose)
+        expected = np.column_stack([pts[:, 0] * c - pts[:, 1] * s + x,
+                                    pts[:, 0] * s + pts[:, 1] * c + y])
+        assert batch.tobytes() == expected.tobytes()
+        for (px, py), row in zip(pts[:20].tolist(), batch[:20]):
+            assert robot_point_to_world(px, py, x, y, yaw) == tuple(row.tolist())
+            assert robot_to_world(np.array([px, py]), pose).tobytes() == row.tobytes()
+        d = pts - (x, y)
+        back = np.column_stack([d[:, 0] * c + d[:, 1] * s, d[:, 1] * c - d[:, 0] * s])
+        assert world_to_robot(pts, pose).tobytes() == back.tobytes()
 
 
 def test_nearest_class_exact_and_in_between():

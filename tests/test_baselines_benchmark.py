@@ -14,4 +14,4 @@ def test_baselines_benchmark_prints_tick_and_scan_costs(capsys):
     assert [line.split()[1] for line in rollout] == ["bojarski:", "pfeiffer:"]
     assert all(_figure(line, " ms per tick") > 0 for line in rollout)
     (scan,) = [line for line in out if line.startswith("[scan] simple_train")]
-    assert _figure(scan, " scans/s") > 0 and "rayTestBatch" in scan and "endpoints" in scan
+    assert _figure(scan, " scans/s") > 0 and "rayTestBatch" in scan and "sensor frame" in scan

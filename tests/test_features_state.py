@@ -28,6 +28,18 @@ def test_wrap_angle_range():
     np.testing.assert_allclose(wrap_angle_rad(np.array([0.1, 2 * math.pi + 0.1])), [0.1, 0.1])
 
 
+def test_wrap_angle_of_a_float_is_the_array_forms_value_bit_for_bit():
+    rng = np.random.default_rng(0)
+    angles = np.concatenate([rng.normal(0.0, 10.0, 2000), np.arange(-8, 9) * (math.pi / 2),
+                             [0.0, -0.0, 1e-300, -1e-300, 1e10, -1e10]])
+    batch = wrap_angle_rad(angles)
+    for angle, expected in zip(angles.tolist(), batch.tolist()):
+        got = wrap_angle_rad(angle)
+        assert type(got) is float
+        assert got == expected and math.copysign(1.0, got) == math.copysign(1.0, expected)
+    assert wrap_angle_rad(np.float64(7.0)) == wrap_angle_rad(np.array([7.0]))[0]
+
+
 def test_goal_features_ahead_left_right_behind():
     pose = np.array([1.0, 1.0, math.pi / 2])  # facing +y
     b, d = goal_features(pose, np.array([1.0, 4.0]))
@@ -97,6 +109,17 @@ def test_stack_returns_copies_and_checks_shapes():
     with pytest.raises(ValueError, match=r"\(72,\)"):
         stack.push(State(np.zeros(10), np.zeros(72), 0.0, 1.0))
     assert [s.f_D[0] for s in stack_states([_state(1.0), _state(2.0)])] == [1.0, 2.0]
+
+
+def test_stack_push_without_copy_gives_views_of_the_same_values():
+    copying, viewing = StateStack(m=2), StateStack(m=2)
+    for d in (1.0, 2.0, 3.0):
+        copied = copying.push(_state(d))
+        viewed = viewing.push(_state(d), copy=False)
+        for name in ("f_l", "f_c", "f_B", "f_D"):
+            assert getattr(viewed, name).tobytes() == getattr(copied, name).tobytes()
+    assert np.shares_memory(viewed.f_l, viewing.current().f_l) is False  # current() copies
+    assert viewing.push(_state(4.0), copy=False).f_D is viewed.f_D  # the stack's own buffer
 
 
 def test_roll_beams_direction():

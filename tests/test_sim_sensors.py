@@ -158,7 +158,7 @@ def test_lidar_only_scan_is_the_full_scans_lidar_with_the_same_noise():
         sim.set_pose(*task.start_xy_m, task.start_yaw_rad + 0.3)
         full = sim.scan(lidar_noise_std_m=0.02, rng=np.random.default_rng(5))
         lidar_only = sim.scan(lidar_noise_std_m=0.02, rng=np.random.default_rng(5), semantic=False)
-        starts, ends = sim._caster.endpoints(*sim._pose, lidar_only=True)
+        starts, ends = sim._caster.robot_frame_rays(lidar_only=True)
     assert lidar_only.semantic is None
     assert lidar_only.lidar_m.tobytes() == full.lidar_m.tobytes()
     assert len(starts) == len(ends) == 72
@@ -194,32 +194,44 @@ def test_ray_layout_covers_every_segment_from_the_corner_cameras(params):
     np.testing.assert_allclose(layout.origins[:72, :2], 0.0)
 
 
-def _reference_endpoints(layout, x, y, yaw):
-    """Each ray's world-frame start and end: one (N, 2) @ (2, 2) rotation, then the shift."""
+def _world_frame_rays(layout, x, y, yaw):
+    """Each ray's world-frame start and end: the robot-frame points rotated and shifted."""
     c, s = math.cos(yaw), math.sin(yaw)
     rot_t = np.array([[c, s], [-s, c]])
-    shift = np.array([x, y])
-    starts = np.column_stack([layout.origins[:, :2] @ rot_t + shift, layout.origins[:, 2]])
-    ends_xy = layout.origins[:, :2] + layout.directions[:, :2] * layout.lengths_m[:, None]
-    ends = np.column_stack([ends_xy @ rot_t + shift, layout.origins[:, 2]])
-    return starts, ends
+    ends = layout.origins + layout.directions * layout.lengths_m[:, None]
+    starts = np.column_stack([layout.origins[:, :2] @ rot_t + (x, y), layout.origins[:, 2]])
+    ends = np.column_stack([ends[:, :2] @ rot_t + (x, y), ends[:, 2]])
+    return starts.tolist(), ends.tolist()
 
 
-def test_ray_endpoints_are_exactly_the_rotated_layout(params):
-    from bcnav_pipeline.sim.sensors import RayCaster, build_ray_layout
+@pytest.mark.parametrize("world_name", ["simple_train", "urban_test"])
+def test_rays_cast_from_the_sensor_frame_read_as_world_frame_rays(world_name):
+    """The scan casts the robot-frame rays relative to a body at the robot's pose; the ranges
+    and the semantic vector are bit for bit those of the same rays turned into world points
+    here, at random poses (walls included)."""
+    import pybullet as p
 
-    layout = build_ray_layout(params.lidar, params.semantic, params.robot)
-    caster = RayCaster(layout, params.lidar.max_range_m)
+    from bcnav_pipeline.sim.scene import WORLD_GROUP
+    from bcnav_pipeline.worlds import load_world
+
+    world = load_world(world_name)
     rng = np.random.default_rng(0)
-    for x, y, yaw in zip(rng.uniform(-50, 50, 20), rng.uniform(-50, 50, 20), rng.uniform(-4, 4, 20)):
-        starts, ends = caster.endpoints(float(x), float(y), float(yaw))
-        ref_starts, ref_ends = _reference_endpoints(layout, x, y, yaw)
+    width_m, depth_m = world.size_xy_m
+    with Simulation(world, SimParams()) as sim:
+        layout, hit_any = sim._caster.layout, 0
+        starts, ends = sim._caster.robot_frame_rays()
         assert len(starts) == len(ends) == layout.num_rays
-        assert all(len(p) == 3 for p in starts) and all(len(p) == 3 for p in ends)
-        # bit-identical, not approximately equal: the hits must not depend on the packaging
-        assert np.array(starts).tobytes() == ref_starts.tobytes()
-        assert np.array(ends).tobytes() == ref_ends.tobytes()
-    assert starts[0] is starts[layout.num_beams - 1]  # one shared list per origin
+        for x, y, yaw in zip(rng.uniform(0, width_m, 150), rng.uniform(0, depth_m, 150),
+                             rng.uniform(-math.pi, math.pi, 150)):
+            sim.set_pose(float(x), float(y), float(yaw))
+            scan = sim.scan(lidar_noise_std_m=0.0)
+            hits = p.rayTestBatch(*_world_frame_rays(layout, *sim._pose),
+                                  collisionFilterMask=WORLD_GROUP, physicsClientId=sim.client_id)
+            reference = sim._caster.readout(hits, sim.scene.is_target_lut)
+            assert scan.lidar_m.tobytes() == reference.lidar_m.tobytes()
+            assert scan.semantic.tobytes() == reference.semantic.tobytes()
+            hit_any += int((scan.lidar_m < sim.params.lidar.max_range_m).sum())
+    assert hit_any > 1000  # the poses saw obstacles, not only open space
 
 
 def test_readout_converts_hits_to_ranges_targets_and_seeded_noise(params):
@@ -243,3 +255,30 @@ def test_readout_converts_hits_to_ranges_targets_and_seeded_noise(params):
     assert set(np.flatnonzero(scan.semantic).tolist()) == segments and scan.semantic.dtype == np.float32
     clean = caster.readout(hits, lut)
     assert clean.lidar_m.tobytes() == (fractions[:nb] * params.lidar.max_range_m).astype(np.float32).tobytes()
+
+
+def test_readout_without_numba_gives_the_compiled_readouts_bytes(params, monkeypatch):
+    from bcnav_pipeline.sim import sensors
+
+    layout = sensors.build_ray_layout(params.lidar, params.semantic, params.robot)
+    caster = sensors.RayCaster(layout, params.lidar.max_range_m)
+    rng = np.random.default_rng(4)
+    uids = rng.integers(-1, 4, layout.num_rays)
+    fractions = np.where(uids >= 0, rng.uniform(0.0, 1.0, layout.num_rays), 1.0)
+    hits = tuple((int(u), -1, float(f), (0.0, 0.0, 0.0), (0.0, 0.0, 1.0))
+                 for u, f in zip(uids, fractions))
+    lut = np.array([False, True, False, True, False])
+    compiled = [caster.readout(hits, lut, 0.7, np.random.default_rng(2)),
+                caster.readout(hits[:layout.num_beams], lut, 0.7, np.random.default_rng(2)),
+                caster.readout(hits, lut)]
+    monkeypatch.setattr(sensors, "AVAILABLE", False)
+    plain = [caster.readout(hits, lut, 0.7, np.random.default_rng(2)),
+             caster.readout(hits[:layout.num_beams], lut, 0.7, np.random.default_rng(2)),
+             caster.readout(hits, lut)]
+    for a, b in zip(compiled, plain):
+        assert a.lidar_m.dtype == np.float32 and a.lidar_m.tobytes() == b.lidar_m.tobytes()
+        assert (a.semantic is None) == (b.semantic is None)
+        if a.semantic is not None:
+            assert a.semantic.tobytes() == b.semantic.tobytes()
+    assert compiled[1].semantic is None
+    assert 0.0 in compiled[0].lidar_m or params.lidar.max_range_m in compiled[0].lidar_m  # clipped

@@ -14,7 +14,7 @@ Usage::
   At paper scale the two baselines take ~680k ticks, so 0.1 ms per tick is ~1 CPU-min.
 * ``scan``: :meth:`Simulation.scan` with the evaluation's lidar noise at random spawn poses:
   scans/s, and one scan's cost split into ``rayTestBatch`` and the Python around it
-  (:class:`~bcnav_pipeline.sim.sensors.RayCaster` endpoints and readout).
+  (moving the sensor frame and :class:`~bcnav_pipeline.sim.sensors.RayCaster`'s readout).
 
 Each figure is the median of ``--repeats`` timed runs. Checkpoints: ``--checkpoints DIR``
 holding ``<method>/seed-0`` folders; by default untrained ones (cost, not skill: a trained
@@ -57,21 +57,20 @@ def bench_rollout(params, checkpoints: Path, trials: int, worlds: list[str], rep
 def bench_scan(params, worlds: list[str], scans: int, repeats: int) -> None:
     for world_name in worlds:
         full_s, split = _measure_scans(params, world_name, scans, repeats)
-        endpoints_s, ray_test_s, readout_s = split
+        frame_s, ray_test_s, readout_s = split
         print(f"[scan] {world_name}: {1 / full_s:,.0f} scans/s ({full_s * 1e6:.0f} us); "
-              f"rayTestBatch {ray_test_s * 1e6:.0f} us, Python {(endpoints_s + readout_s) * 1e6:.0f} "
-              f"us (endpoints {endpoints_s * 1e6:.0f} + readout {readout_s * 1e6:.0f})", flush=True)
+              f"rayTestBatch {ray_test_s * 1e6:.0f} us, Python {(frame_s + readout_s) * 1e6:.0f} "
+              f"us (sensor frame {frame_s * 1e6:.0f} + readout {readout_s * 1e6:.0f})", flush=True)
 
 
 def _measure_scans(params, world_name: str, scans: int, repeats: int
                    ) -> tuple[float, tuple[float, float, float]]:
-    """Median seconds per full scan, and per (endpoints, rayTestBatch, readout) part."""
+    """Median seconds per full scan, and per (sensor-frame move, rayTestBatch, readout) part."""
     import numpy as np
     import pybullet as p
 
     from bcnav_pipeline.sim import Simulation
-    from bcnav_pipeline.sim.scene import WORLD_GROUP
-    from bcnav_pipeline.sim.sensors import RayCaster, build_ray_layout
+    from bcnav_pipeline.sim.scene import WORLD_GROUP, yaw_quaternion
     from bcnav_pipeline.worlds import load_world
     from bcnav_pipeline.worlds.geometry import sample_spawn_points
 
@@ -81,11 +80,11 @@ def _measure_scans(params, world_name: str, scans: int, repeats: int
     rng = np.random.default_rng(0)
     poses = [(float(x), float(y), float(yaw)) for (x, y), yaw in zip(
         sample_spawn_points(world, rng, scans), rng.uniform(-math.pi, math.pi, scans))]
-    caster = RayCaster(build_ray_layout(sim_params.lidar, sim_params.semantic, sim_params.robot),
-                       sim_params.lidar.max_range_m)
     full, parts = [], []
     with Simulation(world, sim_params, seed=0) as sim:
         lut = sim.scene.is_target_lut
+        caster, frame = sim._caster, sim._sensor_frame
+        starts, ends = caster.robot_frame_rays()
         for _ in range(repeats):
             start = time.perf_counter()
             for pose in poses:
@@ -93,11 +92,13 @@ def _measure_scans(params, world_name: str, scans: int, repeats: int
                 sim.scan(lidar_noise_std_m=noise_m, rng=rng)
             full.append((time.perf_counter() - start) / scans)
             totals = [0.0, 0.0, 0.0]
-            for pose in poses:
+            for x, y, yaw in poses:
                 t0 = time.perf_counter()
-                starts, ends = caster.endpoints(*pose)
+                p.resetBasePositionAndOrientation(frame, [x, y, 0.0], yaw_quaternion(yaw),
+                                                  physicsClientId=sim.client_id)
                 t1 = time.perf_counter()
-                hits = p.rayTestBatch(starts, ends, collisionFilterMask=WORLD_GROUP,
+                hits = p.rayTestBatch(starts, ends, parentObjectUniqueId=frame,
+                                      parentLinkIndex=-1, collisionFilterMask=WORLD_GROUP,
                                       physicsClientId=sim.client_id)
                 t2 = time.perf_counter()
                 caster.readout(hits, lut, noise_m, rng)

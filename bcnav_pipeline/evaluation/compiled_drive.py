@@ -185,25 +185,33 @@ def supported(sim: Any, planner: DWAPlanner) -> bool:
     return AVAILABLE and planner.use_kernel and callable(model) and model() is not None
 
 
-def _planner_arrays(planner: DWAPlanner) -> tuple:
-    """:meth:`DWAPlanner.kernel_constants` as the arrays :func:`drive_kinematic` takes (cached
-    on the planner per costmap), and the planner's window limits."""
+def _planner_arrays(planner: DWAPlanner, model: KinematicModel) -> tuple:
+    """:meth:`DWAPlanner.kernel_constants` as the arrays :func:`drive_kinematic` takes, with
+    the simulator's and the planner's limits and the loop's constants (cached on the planner
+    per costmap and simulator model)."""
     map_args, tail = planner.kernel_constants()
     cached = getattr(planner, "_compiled_drive_args", None)
-    if cached is not None and cached[0] is map_args:
-        return cached[1]
+    if cached is not None and cached[0] is map_args and cached[1] is model:
+        return cached[2]
     t, off, clear_tab, cost_tab, inv, ox, oy, nx, ny, lip, zero_cost_m = map_args
     required, circle, tol, path_bias, heading_bias, obstacle_bias, centre, stuck, n_ang = tail
     r = planner.robot
+    p = planner.params
+    max_ticks = math.ceil(p.timeout_s / planner.control_dt_s)
+    patience_ticks = math.ceil(p.progress_timeout_s / planner.control_dt_s)
     args = (
         planner._lin_grid, planner._ang_grid, t, off, clear_tab, cost_tab,
         np.array([inv, ox, oy, lip, zero_cost_m]), np.array([nx, ny], dtype=np.int64),
         np.array([required, circle, tol, path_bias, heading_bias, obstacle_bias, stuck]),
         np.array([centre, n_ang], dtype=np.int64),
-        np.array([planner.control_dt_s, r.max_reverse_speed_mps, r.max_speed_mps,
-                  r.max_yaw_rate_radps, r.max_accel_mps2, r.max_yaw_accel_radps2]),
+        np.array([model.dt_s, model.max_reverse_speed_mps, model.max_speed_mps,
+                  model.max_yaw_rate_radps, planner.control_dt_s, r.max_reverse_speed_mps,
+                  r.max_speed_mps, r.max_yaw_rate_radps, r.max_accel_mps2,
+                  r.max_yaw_accel_radps2]),
+        np.array([p.goal_tolerance_m, max_ticks, patience_ticks], dtype=np.float64),
+        max_ticks,
     )
-    planner._compiled_drive_args = (map_args, args)
+    planner._compiled_drive_args = (map_args, model, args)
     return args
 
 
@@ -214,6 +222,10 @@ class CompiledFollow:
     result: FollowResult
     poses: np.ndarray
     commands: np.ndarray
+
+
+_NO_POTENTIAL_F = np.array([1.0, 0.0, 0.0])
+_NO_POTENTIAL_I = np.zeros(2, np.int64)
 
 
 def drive(
@@ -229,36 +241,28 @@ def drive(
     of stop_xy_m)`` with the simulator's kinematic ``step``, compiled (module docstring)."""
     pose = np.asarray(pose, dtype=np.float64)
     goal = np.asarray(waypoint_xy_m, dtype=np.float64)[:2]
-    (lin, ang, t, off, clear_tab, cost_tab, map_f, map_i, score_f, score_i,
-     planner_limits) = _planner_arrays(planner)
+    x, y = float(pose[0]), float(pose[1])
+    (lin, ang, t, off, clear_tab, cost_tab, map_f, map_i, score_f, score_i, limits, loop,
+     max_ticks) = _planner_arrays(planner, model)
     use_pot = planner.goal_costmap is not None
-    pot_tab, pot_f, pot_i = planner._no_potential, np.array([1.0, 0.0, 0.0]), np.zeros(2, np.int64)
-    dist_m = math.hypot(goal[0] - pose[0], goal[1] - pose[1])
-    stopped_now = stop_xy_m is not None and math.hypot(
-        stop_xy_m[0] - pose[0], stop_xy_m[1] - pose[1]) <= stop_radius_m
+    pot_tab, pot_f, pot_i = planner._no_potential, _NO_POTENTIAL_F, _NO_POTENTIAL_I
+    dist_m = math.hypot(float(goal[0]) - x, float(goal[1]) - y)
+    stop = np.zeros(4)
+    stopped_now = False
+    if stop_xy_m is not None:
+        sx, sy = float(stop_xy_m[0]), float(stop_xy_m[1])
+        stop[0], stop[1], stop[2], stop[3] = sx, sy, float(stop_radius_m), 1.0
+        stopped_now = math.hypot(sx - x, sy - y) <= stop_radius_m
     if use_pot and dist_m > planner.params.goal_tolerance_m and not stopped_now:
         gm = planner._ensure_goal_map(pose, goal)
-        pot_tab = gm.potential_table
-        pny, pnx = gm.costmap.cost.shape
-        pot_f = np.array([1.0 / gm.costmap.resolution_m, float(gm.costmap.origin_xy_m[0]),
-                          float(gm.costmap.origin_xy_m[1])])
-        pot_i = np.array([pnx, pny], dtype=np.int64)
-    p = planner.params
-    max_ticks = math.ceil(p.timeout_s / planner.control_dt_s)
-    patience_ticks = math.ceil(p.progress_timeout_s / planner.control_dt_s)
+        pot_tab, pot_f, pot_i = gm.potential_table, gm.lookup_f, gm.lookup_i
     poses = np.empty((max_ticks, 3))
     commands = np.empty((max_ticks, 2))
-    stop = np.zeros(4)
-    if stop_xy_m is not None:
-        stop[:] = (float(stop_xy_m[0]), float(stop_xy_m[1]), float(stop_radius_m), 1.0)
     ch = model.checker
     code, steps, v, w = drive_kinematic(
-        np.array([pose[0], pose[1], pose[2], float(velocity[0]), float(velocity[1])]), goal, stop,
-        np.concatenate(([model.dt_s, model.max_reverse_speed_mps, model.max_speed_mps,
-                         model.max_yaw_rate_radps], planner_limits)),
-        np.array([p.goal_tolerance_m, max_ticks, patience_ticks], dtype=np.float64),
-        lin, ang, planner._v_buf, planner._w_buf, t, off, clear_tab, cost_tab, map_f, map_i,
-        use_pot, pot_tab, pot_f, pot_i, score_f, score_i,
+        np.array((x, y, float(pose[2]), float(velocity[0]), float(velocity[1]))), goal, stop,
+        limits, loop, lin, ang, planner._v_buf, planner._w_buf, t, off, clear_tab, cost_tab,
+        map_f, map_i, use_pot, pot_tab, pot_f, pot_i, score_f, score_i,
         ch.footprint, ch.grid_origin, ch.cell_start, ch.cell_items, ch.shapes, poses, commands)
     final = poses[steps - 1].copy() if steps else pose.copy()
     result = FollowResult(OUTCOMES[code], final, (float(v), float(w)), int(steps))

@@ -22,7 +22,7 @@ from typing import Any
 
 import numpy as np
 
-from bcnav_pipeline.actions import robot_to_world, robot_waypoints
+from bcnav_pipeline.actions import robot_point_to_world, robot_waypoints
 from bcnav_pipeline.config import ActionParams, EvaluateParams, FeatureParams
 from bcnav_pipeline.evaluation.controllers import VelocityController, WaypointChooser
 from bcnav_pipeline.features import State, StateStack, goal_features
@@ -147,14 +147,19 @@ def run_waypoint_trial(
     goal = np.asarray(goal_xy, dtype=np.float64)
     sim.set_pose(*start)
     pose = _pose(sim)
-    poses, commands = [pose.copy()], []
+    # the trajectory in pieces, one per drive (a pose or command list of rows otherwise)
+    pose_chunks: list[np.ndarray] = [pose.copy()[None]]
+    command_chunks: list[np.ndarray] = []
+    poses: list[np.ndarray] = []
+    commands: list[tuple[float, float]] = []
     states = StateStack.from_params(settings.features)
     chooser.reset()
     velocity = (0.0, 0.0)
     classes: list[int] = []
+    gx, gy, radius_m = float(goal[0]), float(goal[1]), settings.success_radius_m
 
     def at_goal(p: np.ndarray) -> bool:
-        return math.hypot(goal[0] - p[0], goal[1] - p[1]) <= settings.success_radius_m
+        return math.hypot(gx - p[0], gy - p[1]) <= radius_m
 
     def step(v: float, w: float) -> tuple[np.ndarray, bool]:
         result = sim.step(v, w)
@@ -166,38 +171,46 @@ def run_waypoint_trial(
     collided = False
     decisions = 0
     # the L robot-frame waypoints once per trial (class_to_world_waypoint rebuilds them per call)
-    robot_wps = robot_waypoints(settings.actions)
+    robot_wps = robot_waypoints(settings.actions).tolist()
     while decisions < settings.max_decisions and not at_goal(pose):
         scan = sim.scan(lidar_noise_std_m=settings.lidar_noise_std_m, rng=noise_rng)
         bearing, distance = goal_features(pose, goal)
-        stacked = states.push(State(scan.lidar_m, scan.semantic, bearing, distance))
+        # views of the stack: the chooser reads them at once, nothing keeps them
+        stacked = states.push(State(scan.lidar_m, scan.semantic, bearing, distance), copy=False)
         cls = int(chooser.choose(stacked, pose, goal))
         classes.append(cls)
         decisions += 1
         if not 0 <= cls < len(robot_wps):
             raise ValueError(f"waypoint class {cls} outside 0..{len(robot_wps) - 1}")
-        waypoint = robot_to_world(robot_wps[cls], pose)
+        px, py = robot_wps[cls]
+        waypoint = np.array(robot_point_to_world(px, py, float(pose[0]), float(pose[1]),
+                                                 float(pose[2])))
         if model is not None:
             follow = compiled_drive.drive(stack.local_planner, model, waypoint, pose, velocity,
-                                          stop_xy_m=goal, stop_radius_m=settings.success_radius_m)
-            poses.extend(follow.poses)
-            commands.extend(follow.commands)
+                                          stop_xy_m=goal, stop_radius_m=radius_m)
             if len(follow.poses):
+                pose_chunks.append(follow.poses)
+                command_chunks.append(follow.commands)
                 sim.adopt_pose(follow.poses[-1])
             result = follow.result
         else:
             result = drive_to_waypoint(stack.local_planner, waypoint, pose, velocity, step,
                                        stop=at_goal)
+            if poses:
+                pose_chunks.append(np.asarray(poses))
+                command_chunks.append(np.asarray(commands, dtype=np.float64).reshape(-1, 2))
+                poses.clear()
+                commands.clear()
         pose, velocity = np.asarray(result.pose, dtype=np.float64), result.velocity
         if result.outcome == "collided":
             collided = True
             break
     success = not collided and at_goal(pose)
+    all_commands = np.concatenate(command_chunks) if command_chunks else np.zeros((0, 2))
     return TrialOutcome(
         success=success, collided=collided, timed_out=not success and not collided,
-        decision_steps=decisions, time_s=round(len(commands) * settings.control_dt_s, 9),
-        poses=np.asarray(poses), commands=np.asarray(commands, dtype=np.float64).reshape(-1, 2),
-        extra={"classes": classes},
+        decision_steps=decisions, time_s=round(len(all_commands) * settings.control_dt_s, 9),
+        poses=np.concatenate(pose_chunks), commands=all_commands, extra={"classes": classes},
     )
 
 

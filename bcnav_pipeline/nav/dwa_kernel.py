@@ -100,29 +100,32 @@ def score_tick(
     # headings of the first sample with that omega (its row ``root[s]`` of the tables)
     sin_tab = np.empty((n_s, n_k))
     cos_tab = np.empty((n_s, n_k))
-    filled = np.ones(n_s, dtype=np.int64)  # how many steps of a root row are computed
+    root = np.empty(n_s, dtype=np.int64)
     # the headings advance by omega * dt per step: rotate (sin, cos) by that angle
     dt = t[1] - t[0]
-    rot_s = np.empty(n_s)
-    rot_c = np.empty(n_s)
-    root = np.empty(n_s, dtype=np.int64)
+    for s in range(n_s):
+        ws = w[s]
+        src = s - n_ang if s >= n_ang and w[s - n_ang] == ws else s
+        rs = root[src] if src != s else s
+        root[s] = rs
+        if rs == s:
+            _rotations(sin_tab, cos_tab, s, s0, c0, math.sin(ws * dt), math.cos(ws * dt))
     clearance = np.empty(n_s, dtype=np.float32)
-    gd = np.empty((n_s, n_k - 1))
-    eu = np.empty((n_s, n_k - 1))
+    # per admissible arc, over its points after the start: the least Euclidean goal distance
+    # and the least goal-map distance (an unreachable cell counts 1e3 + Euclidean), and each at
+    # the last point; the path term takes the goal-map ones when any arc point reaches the goal
+    # map, else the Euclidean ones (the numpy reference's goal_dist, reduced on the fly)
+    along_m = np.empty(n_s)
+    gmin_pot = np.empty(n_s)
+    last_pot = np.empty(n_s)
+    last_eu = np.empty(n_s)
     end_x = np.empty(n_s)
     end_y = np.empty(n_s)
     obstacle = np.empty(n_s)
     any_pot = False
     for s in range(n_s):
         vs, ws = v[s], w[s]
-        src = s - n_ang if s >= n_ang and w[s - n_ang] == ws else s
-        rs = root[src] if src != s else s
-        root[s] = rs
-        if rs == s:
-            sin_tab[s, 0] = s0
-            cos_tab[s, 0] = c0
-            rot_s[s] = math.sin(ws * dt)
-            rot_c[s] = math.cos(ws * dt)
+        rs = root[s]
         straight = abs(ws) < 1e-6
         r = vs / (1.0 if straight else ws)
         # step 0 is the current pose: its circles' clearance is now32, its centre's cost
@@ -131,11 +134,12 @@ def score_tick(
         cmax = int(base_cost)
         tx = x0
         ty = y0
+        along = np.inf
+        g_pot = np.inf
+        p = np.inf
+        e = np.inf
         for k in range(1, n_k):
             tk = t[k]
-            if k >= filled[rs]:
-                _rotate(sin_tab, cos_tab, rot_s, rot_c, rs, k)
-                filled[rs] = k + 1
             sin_th = sin_tab[rs, k]
             cos_th = cos_tab[rs, k]
             if straight:
@@ -170,17 +174,22 @@ def score_tick(
                 break
             dx, dy = gx - tx, gy - ty
             e = math.sqrt(dx * dx + dy * dy)
-            eu[s, k - 1] = e
+            along = min(along, e)
             if use_pot:
                 p = pot_tab[_flat(tx, ty, pinv, pox, poy, pnx, pny)]
-                gd[s, k - 1] = p
                 if math.isfinite(p):
                     any_pot = True
-            else:
-                gd[s, k - 1] = e
+                    g_pot = min(g_pot, p)
+                else:
+                    p = 1e3 + e
+                    g_pot = min(g_pot, p)
         clearance[s] = cmin
         if cmin < thr1:
             continue
+        along_m[s] = along
+        gmin_pot[s] = g_pot
+        last_pot[s] = p
+        last_eu[s] = e
         end_x[s] = tx
         end_y[s] = ty
         obstacle[s] = float(cmax - base_cost)
@@ -200,9 +209,6 @@ def score_tick(
                     tx = x0 + (v[s] * tk) * c0
                     ty = y0 + (v[s] * tk) * s0
                 else:
-                    if k >= filled[rs]:
-                        _rotate(sin_tab, cos_tab, rot_s, rot_c, rs, k)
-                        filled[rs] = k + 1
                     tx = x0 + r * (sin_tab[rs, k] - s0)
                     ty = y0 - r * (cos_tab[rs, k] - c0)
                 if math.isfinite(pot_tab[_flat(tx, ty, pinv, pox, poy, pnx, pny)]):
@@ -227,19 +233,11 @@ def score_tick(
         if clearance[s] < thr1:
             score[s] = np.inf
             continue
-        along = np.inf
-        gmin = np.inf
-        for k in range(n_k - 1):
-            e = eu[s, k]
-            along = min(along, e)
-            if use_pot and any_pot:
-                p = gd[s, k]
-                g = p if math.isfinite(p) else 1e3 + e
-            else:
-                g = e
-            gd[s, k] = g
-            gmin = min(gmin, g)
-        path_term[s] = path_bias * min(gd[s, n_k - 2], gmin + tol_m)
+        along = along_m[s]
+        if use_pot and any_pot:
+            path_term[s] = path_bias * min(last_pot[s], gmin_pot[s] + tol_m)
+        else:
+            path_term[s] = path_bias * min(last_eu[s], along + tol_m)
         obstacle_term[s] = obstacle_bias * obstacle[s]
         # the heading error counts only away from the waypoint
         exact[s] = along <= tol_m
@@ -292,12 +290,16 @@ def clearance_bounds(clearance_m: np.ndarray, cost: np.ndarray, resolution_m: fl
 
 
 @njit(cache=True, nogil=True)
-def _rotate(sin_tab: np.ndarray, cos_tab: np.ndarray, rot_s: np.ndarray, rot_c: np.ndarray,
-            row: int, k: int) -> None:
-    # step k's heading from step k - 1's, as DWAPlanner's numpy reference computes it
-    sp, cp = sin_tab[row, k - 1], cos_tab[row, k - 1]
-    sin_tab[row, k] = sp * rot_c[row] + cp * rot_s[row]
-    cos_tab[row, k] = cp * rot_c[row] - sp * rot_s[row]
+def _rotations(sin_tab: np.ndarray, cos_tab: np.ndarray, row: int, s0: float, c0: float,
+               rot_s: float, rot_c: float) -> None:
+    # the headings of one omega from (s0, c0), each step's from the step before's, as
+    # DWAPlanner's numpy reference computes them
+    sin_tab[row, 0] = s0
+    cos_tab[row, 0] = c0
+    for k in range(1, sin_tab.shape[1]):
+        sp, cp = sin_tab[row, k - 1], cos_tab[row, k - 1]
+        sin_tab[row, k] = sp * rot_c + cp * rot_s
+        cos_tab[row, k] = cp * rot_c - sp * rot_s
 
 
 @njit(cache=True, nogil=True)

@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import logging
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
 import scipy.sparse as sp
@@ -214,6 +215,18 @@ class GoalMap:
 
     costmap: Costmap
     potential_table: np.ndarray
+
+    @cached_property
+    def lookup_f(self) -> np.ndarray:
+        """``[1 / resolution, origin x, origin y]``: the window's float lookup constants, as
+        the DWA kernel takes them (with :attr:`lookup_i`, ``[nx, ny]``)."""
+        ox, oy = self.costmap.origin_xy_m
+        return np.array([1.0 / self.costmap.resolution_m, float(ox), float(oy)])
+
+    @cached_property
+    def lookup_i(self) -> np.ndarray:
+        ny, nx = self.costmap.cost.shape
+        return np.array([nx, ny], dtype=np.int64)
 
 
 def goal_map(costmap: Costmap, goal_xy_m: np.ndarray, cost_weight: float,

@@ -26,6 +26,7 @@ from operator import itemgetter
 import numpy as np
 
 from bcnav_pipeline.config import LidarParams, RobotParams, SemanticParams
+from bcnav_pipeline.numba_compat import AVAILABLE, njit
 
 CAMERA_AXES_RAD = (math.pi / 4, 3 * math.pi / 4, -3 * math.pi / 4, -math.pi / 4)
 
@@ -99,50 +100,29 @@ def build_ray_layout(lidar: LidarParams, semantic: SemanticParams, robot: RobotP
 
 
 class RayCaster:
-    """Turns a pose into world-frame ray endpoints and raw hits into a :class:`Scan`.
+    """The rays of a layout as ``rayTestBatch`` reads them, and raw hits into a :class:`Scan`.
 
-    Building the Python sequences ``rayTestBatch`` reads is most of a scan's Python cost (each
-    new Python object costs tens of ns), so :meth:`endpoints` makes as few as it can: rays that
-    start at the same robot-frame point (all lidar beams, each camera's rays) share one start
-    list, and each end point is one tuple of two new floats and a shared z. The arithmetic is
-    exactly that of rotating the robot-frame points with one ``(N, 2) @ (2, 2)`` product and
-    shifting them, so the rays (and hence the hits) do not depend on how they are packaged.
+    The rays stay in the robot frame: the simulation moves a sensor-frame body to the robot's
+    pose and casts them relative to it (``parentObjectUniqueId``), so pybullet turns them into
+    world points in C++. The start and end lists are built once (:meth:`robot_frame_rays`):
+    building new Python sequences per scan, and freeing them after, used to cost a fifth of a
+    scan.
     """
 
     def __init__(self, layout: RayLayout, lidar_max_range_m: float) -> None:
         self.layout = layout
         self.lidar_max_range_m = lidar_max_range_m
         origins = layout.origins
-        unique, origin_index = np.unique(origins, axis=0, return_inverse=True)
-        self._start_runs = _runs(origin_index.ravel().tolist())
-        self._unique_origins_xy = unique[:, :2]
-        self._unique_origins_z = unique[:, 2].tolist()
-        self._ends_xy = np.ascontiguousarray(
-            origins[:, :2] + layout.directions[:, :2] * layout.lengths_m[:, None]
-        )
-        self._ends_z = origins[:, 2].tolist()
+        ends = origins + layout.directions * layout.lengths_m[:, None]
+        self._rays = (origins.tolist(), ends.tolist())
+        nb = layout.num_beams
+        self._lidar_rays = (self._rays[0][:nb], self._rays[1][:nb])
 
-    def endpoints(self, x_m: float, y_m: float, yaw_rad: float, lidar_only: bool = False
-                  ) -> tuple[list, list]:
-        """Ray start and end points in the world frame, as ``rayTestBatch`` reads them: a list
-        of ``[x, y, z]`` starts (shared per origin) and a list of ``(x, y, z)`` ends;
-        ``lidar_only``: the first ``num_beams`` rays only (the same points)."""
-        c, s = math.cos(yaw_rad), math.sin(yaw_rad)
-        rot_t = np.array([[c, s], [-s, c]])
-        shift = np.array([x_m, y_m])
-        unique_xy = (self._unique_origins_xy @ rot_t + shift).tolist()
-        unique = [[ux, uy, uz] for (ux, uy), uz in zip(unique_xy, self._unique_origins_z)]
-        starts: list = []
-        for index, count in self._start_runs:
-            starts += [unique[index]] * count
-        ends_xy = self._ends_xy @ rot_t  # all rays, then sliced: the same products either way
-        ends_xy += shift
-        if lidar_only:
-            nb = self.layout.num_beams
-            xy = iter(ends_xy[:nb].ravel().tolist())
-            return starts[:nb], list(zip(xy, xy, self._ends_z[:nb]))
-        xy = iter(ends_xy.ravel().tolist())
-        return starts, list(zip(xy, xy, self._ends_z))
+    def robot_frame_rays(self, lidar_only: bool = False) -> tuple[list, list]:
+        """Ray starts and ends ``[x, y, z]`` in the robot frame (x forward, y left, z up);
+        ``lidar_only``: the first ``num_beams`` rays only. The same lists every call: do not
+        modify them."""
+        return self._lidar_rays if lidar_only else self._rays
 
     def readout(
         self,
@@ -152,13 +132,22 @@ class RayCaster:
         rng: np.random.Generator | None = None,
     ) -> Scan:
         """Convert ``rayTestBatch`` results into a :class:`Scan` (noise only on lidar hits).
-        ``hits`` of the lidar rays only (``endpoints(..., lidar_only=True)``) give a scan with
+        ``hits`` of the lidar rays only (``robot_frame_rays(lidar_only=True)``) give a scan with
         ``semantic=None``."""
         nb = self.layout.num_beams
         lidar_only = len(hits) == nb
         uids = np.fromiter(map(_HIT_UID, hits), dtype=np.int64,
                            count=nb if lidar_only else self.layout.num_rays)
         fractions = np.fromiter(map(_HIT_FRACTION, islice(hits, nb)), dtype=np.float64, count=nb)
+        if AVAILABLE:
+            noise = _NO_NOISE
+            if noise_std_m > 0.0:
+                assert rng is not None
+                noise = rng.normal(0.0, noise_std_m, _count_hits(uids, nb))
+            lidar32, semantic = _assemble(uids, fractions, noise, self.lidar_max_range_m,
+                                          is_target_lut, self.layout.semantic_segment,
+                                          self.layout.num_segments, lidar_only)
+            return Scan(lidar_m=lidar32, semantic=None if lidar_only else semantic)
         lidar = fractions * self.lidar_max_range_m
         if noise_std_m > 0.0:
             assert rng is not None
@@ -173,17 +162,44 @@ class RayCaster:
         return Scan(lidar_m=lidar.astype(np.float32), semantic=semantic)
 
 
+_NO_NOISE = np.zeros(0)
+
+
+@njit(cache=True, nogil=True)
+def _count_hits(uids: np.ndarray, num_beams: int) -> int:
+    count = 0
+    for i in range(num_beams):
+        if uids[i] >= 0:
+            count += 1
+    return count
+
+
+@njit(cache=True, nogil=True)
+def _assemble(uids: np.ndarray, fractions: np.ndarray, noise: np.ndarray, max_range_m: float,
+              is_target_lut: np.ndarray, segment: np.ndarray, num_segments: int,
+              lidar_only: bool) -> tuple[np.ndarray, np.ndarray]:
+    """:meth:`RayCaster.readout`'s numpy arithmetic in one compiled call (the same floats):
+    ranges plus the noise, in beam order, on the beams that hit, clipped, as float32; the
+    semantic vector (empty when ``lidar_only``). ``noise`` is empty when there is none."""
+    nb = fractions.shape[0]
+    lidar = np.empty(nb, dtype=np.float32)
+    drawn = 0
+    for i in range(nb):
+        r = fractions[i] * max_range_m
+        if noise.shape[0] > 0:
+            if uids[i] >= 0:
+                r += noise[drawn]
+                drawn += 1
+            r = min(max(r, 0.0), max_range_m)  # np.clip
+        lidar[i] = np.float32(r)
+    semantic = np.zeros(0 if lidar_only else num_segments, dtype=np.float32)
+    if not lidar_only:
+        for j in range(uids.shape[0] - nb):
+            if is_target_lut[uids[nb + j] + 1]:
+                semantic[segment[j]] = 1.0
+    return lidar, semantic
+
+
 _HIT_UID = itemgetter(0)
 _HIT_FRACTION = itemgetter(2)
 """Fields of one ``rayTestBatch`` hit ``(uid, link, fraction, position, normal)``."""
-
-
-def _runs(values: list[int]) -> list[tuple[int, int]]:
-    """Run-length encoding: ``[3, 3, 1] -> [(3, 2), (1, 1)]``."""
-    runs: list[tuple[int, int]] = []
-    for value in values:
-        if runs and runs[-1][0] == value:
-            runs[-1] = (value, runs[-1][1] + 1)
-        else:
-            runs.append((value, 1))
-    return runs

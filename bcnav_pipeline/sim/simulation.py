@@ -73,6 +73,11 @@ class Simulation:
             build_ray_layout(params.lidar, params.semantic, robot), params.lidar.max_range_m
         )
         self._pose = (0.0, 0.0, 0.0)
+        # the rays are cast relative to this body (no shape: nothing hits it), moved to the
+        # robot's pose before a scan
+        self._sensor_frame = p.createMultiBody(0.0, -1, basePosition=[0.0, 0.0, 0.0],
+                                               physicsClientId=self.client_id)
+        self._sensor_frame_pose: tuple[float, float, float] | None = None
         self._kinematic_model: KinematicModel | None = None
         log.debug("simulation of %s in client %d (%s)", world.name, self.client_id, params.motion_model)
 
@@ -175,8 +180,16 @@ class Simulation:
         noise drawn are the same) and returns ``semantic=None``.
         """
         noise = self.params.lidar.noise_std_m if lidar_noise_std_m is None else lidar_noise_std_m
-        starts, ends = self._caster.endpoints(*self._pose, lidar_only=not semantic)
-        hits = p.rayTestBatch(starts, ends, collisionFilterMask=WORLD_GROUP, physicsClientId=self.client_id)
+        cid = self.client_id
+        if self._sensor_frame_pose != self._pose:
+            x, y, yaw = self._pose
+            p.resetBasePositionAndOrientation(self._sensor_frame, [x, y, 0.0], yaw_quaternion(yaw),
+                                              physicsClientId=cid)
+            self._sensor_frame_pose = self._pose
+        starts, ends = self._caster.robot_frame_rays(lidar_only=not semantic)
+        hits = p.rayTestBatch(starts, ends, parentObjectUniqueId=self._sensor_frame,
+                              parentLinkIndex=-1, collisionFilterMask=WORLD_GROUP,
+                              physicsClientId=cid)
         return self._caster.readout(
             hits, self.scene.is_target_lut, noise, rng if rng is not None else self.rng
         )
