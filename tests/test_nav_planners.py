@@ -221,3 +221,26 @@ def test_goal_map_equals_the_potential_only_global_planner():
         kinds.add("none" if source is None else "goal" if source == planner._flat(goal)
                   else "snapped")
     assert kinds == {"none", "goal", "snapped"}
+
+
+def test_window_goal_map_is_the_goal_map_of_the_window():
+    """The compiled window + potential gives the cells and floats of Costmap.window then
+    goal_map, for windows inside, across and off the map's edges and goals in obstacles."""
+    from bcnav_pipeline.nav.global_planner import goal_map, window_goal_map
+    from bcnav_pipeline.worlds import load_world
+
+    world = load_world("urban_train")
+    p = Params()
+    costmap = NavStack.build(world, p.nav, p.sim).local_planner.goal_costmap
+    rng = np.random.default_rng(7)
+    width_m, depth_m = world.size_xy_m
+    for _ in range(60):
+        pose = rng.uniform([-3.0, -3.0], [width_m + 3.0, depth_m + 3.0])
+        goal = pose + rng.normal(0.0, 2.5, 2)
+        lo = tuple((np.minimum(pose, goal) - 2.0).tolist())
+        hi = tuple((np.maximum(pose, goal) + 2.0).tolist())
+        expected = goal_map(costmap.window(np.array(lo), np.array(hi)), goal, 3.0)
+        got = window_goal_map(costmap, lo, hi, goal, 3.0)
+        assert got.costmap.origin_xy_m == expected.costmap.origin_xy_m
+        assert got.costmap.cost.shape == expected.costmap.cost.shape
+        assert got.potential_table.tobytes() == expected.potential_table.tobytes()

@@ -130,7 +130,10 @@ class Costmap:
         """The sub-costmap of whole cells covering ``[lo, hi]`` (clipped to the map)."""
         ix0, iy0 = self.cell_of(np.asarray(lo_xy_m, dtype=np.float64))
         ix1, iy1 = self.cell_of(np.asarray(hi_xy_m, dtype=np.float64))
-        ix0, iy0, ix1, iy1 = int(ix0), int(iy0), int(ix1) + 1, int(iy1) + 1
+        return self.cells_window(int(ix0), int(iy0), int(ix1) + 1, int(iy1) + 1)
+
+    def cells_window(self, ix0: int, iy0: int, ix1: int, iy1: int) -> Costmap:
+        """The sub-costmap of cells ``[iy0:iy1, ix0:ix1]`` (views of this one's arrays)."""
         res = self.resolution_m
         ox, oy = self.origin_xy_m
         sl = (slice(iy0, iy1), slice(ix0, ix1))

@@ -140,3 +140,36 @@ def goal_potential_table(cost: np.ndarray, distance_m: np.ndarray, cost_weight: 
     if source >= 0:
         table[:ny * nx] = grid_potential(traversable, weight, steps, lengths_m, source)
     return table
+
+
+@njit(cache=True, nogil=True)
+def _clipped_cell(coord_m: float, origin_m: float, resolution_m: float, n: int) -> int:
+    # Costmap.cell_of for one coordinate: floor((coord - origin) / res), clipped (in floats
+    # first, so a far-off coordinate cannot overflow the conversion)
+    cell = np.floor((coord_m - origin_m) / resolution_m)
+    return 0 if cell < 0.0 else (n - 1 if cell > n - 1 else int(cell))
+
+
+@njit(cache=True, nogil=True)
+def window_goal_potential_table(cost: np.ndarray, distance_m: np.ndarray, resolution_m: float,
+                                origin_x_m: float, origin_y_m: float, lo_x_m: float,
+                                lo_y_m: float, hi_x_m: float, hi_y_m: float, goal_x_m: float,
+                                goal_y_m: float, cost_weight: float, snap_cells: int,
+                                steps: np.ndarray, lengths_m: np.ndarray
+                                ) -> tuple[np.ndarray, int, int, int, int]:
+    """:meth:`Costmap.window` of ``[lo, hi]`` on the costmap ``(cost, distance_m,
+    resolution_m, origin)``, then :func:`goal_potential_table` of the goal's cell in that
+    window (as :func:`~bcnav_pipeline.nav.global_planner.goal_map` finds it), in one call:
+    ``(table, ix0, iy0, ix1, iy1)``, the window being cells ``[iy0:iy1, ix0:ix1]``, for
+    finite coordinates."""
+    ny, nx = cost.shape
+    ix0 = _clipped_cell(lo_x_m, origin_x_m, resolution_m, nx)
+    iy0 = _clipped_cell(lo_y_m, origin_y_m, resolution_m, ny)
+    ix1 = _clipped_cell(hi_x_m, origin_x_m, resolution_m, nx) + 1
+    iy1 = _clipped_cell(hi_y_m, origin_y_m, resolution_m, ny) + 1
+    wnx, wny = ix1 - ix0, iy1 - iy0
+    gix = _clipped_cell(goal_x_m, origin_x_m + ix0 * resolution_m, resolution_m, wnx)
+    giy = _clipped_cell(goal_y_m, origin_y_m + iy0 * resolution_m, resolution_m, wny)
+    table = goal_potential_table(cost[iy0:iy1, ix0:ix1], distance_m[iy0:iy1, ix0:ix1],
+                                 cost_weight, 0.0, giy * wnx + gix, snap_cells, steps, lengths_m)
+    return table, ix0, iy0, ix1, iy1
