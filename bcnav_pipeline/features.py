@@ -194,10 +194,11 @@ class StateStack:
                 f"{lidar.shape} and {semantic.shape}"
             )
         for arr in (self._f_l, self._f_c, self._f_B, self._f_D):
-            arr[1:] = arr[:-1].copy()
+            arr[1:] = arr[:-1]  # numpy copies overlapping slices as if through a buffer
         self._f_l[0] = lidar
         self._f_c[0] = semantic
-        self._f_B[0] = encode_bearing(state.bearing_rad, self.bearing_bins)
+        self._f_B[0] = 0.0  # encode_bearing, in place
+        self._f_B[0, bearing_bin(state.bearing_rad, self.bearing_bins)] = 1.0
         self._f_D[0] = state.distance_m
         if not copy:
             return StackedState(f_l=self._f_l, f_c=self._f_c, f_B=self._f_B, f_D=self._f_D)

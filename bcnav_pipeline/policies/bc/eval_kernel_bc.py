@@ -122,6 +122,8 @@ class BCEvalKernel:
 
 
 def _f32(x: np.ndarray) -> np.ndarray:
+    if x.dtype == np.float32 and x.flags.c_contiguous:  # (a rollout's stacks already are)
+        return x
     return np.ascontiguousarray(x, dtype=np.float32)
 
 
