@@ -9,7 +9,8 @@ Usage::
 
 * ``rate``: ``bc`` with the full stack (scan, feature stack, model, waypoint, DWA local
   planner, simulator) on the first eval task of every built-in world: decision steps per
-  second and control ticks per second in one process. Target: >= 1,000 decision steps/s.
+  second and control ticks per second in one process, the median of ``--repeats`` passes.
+  Target: >= 1,000 decision steps/s.
 * ``breakdown``: where a bc decision's time goes (scan, policy, goal map, the compiled drive
   loop, the rest), and the rate with the Python drive loop instead of the compiled one.
 * ``scale``: the same jobs through :func:`run_jobs` with 1 and 2 worker processes; speed-up
@@ -33,6 +34,7 @@ import time
 from pathlib import Path
 
 SECTIONS = ("rate", "breakdown", "scale", "paper")
+RATE_REPEATS = 3
 
 
 def _untrained_checkpoints(folder: Path) -> Path:
@@ -90,18 +92,29 @@ def _totals(results) -> tuple[int, int, int]:
             sum(len(r.commands) for r in rollouts))
 
 
-def bench_rate(params, checkpoints: Path, trials: int, worlds: list[str]) -> None:
+def bench_rate(params, checkpoints: Path, trials: int, worlds: list[str],
+               repeats: int = RATE_REPEATS) -> None:
+    """The same jobs ``repeats`` times after the warm-up (identical work each pass: trials
+    are seeded); the figure is the median pass, the passes are printed too (a shared host's
+    noise moves single passes by 10-20 %)."""
+    import statistics
+
     from bcnav_pipeline.evaluation.jobs import run_job
 
     jobs = _jobs(params, checkpoints, ["bc"], trials, worlds)
     _warm(jobs)
-    t = time.perf_counter()
-    results = [run_job(j) for j in jobs]
-    wall = time.perf_counter() - t
+    walls = []
+    for _ in range(repeats):
+        t = time.perf_counter()
+        results = [run_job(j) for j in jobs]
+        walls.append(time.perf_counter() - t)
+    wall = statistics.median(walls)
     n, decisions, ticks = _totals(results)
+    passes = ", ".join(f"{decisions / w:,.0f}" for w in walls)
     print(f"[rate] bc, full stack, one process: {n} trials, {decisions} decisions, {ticks} "
-          f"control ticks in {wall:.2f} s -> {decisions / wall:,.1f} decision steps/s, "
-          f"{ticks / wall:,.0f} ticks/s ({ticks / max(decisions, 1):.1f} ticks per decision; "
+          f"control ticks in {wall:.2f} s (median of {repeats} passes) -> "
+          f"{decisions / wall:,.1f} decision steps/s, {ticks / wall:,.0f} ticks/s "
+          f"({ticks / max(decisions, 1):.1f} ticks per decision; passes: {passes} /s; "
           "target >= 1,000 decision steps/s)")
 
 
@@ -218,6 +231,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--only", nargs="+", choices=SECTIONS, default=list(SECTIONS))
     parser.add_argument("--trials", type=int, default=4, help="Trials per job.")
     parser.add_argument("--worlds", nargs="+", default=None, help="Default: all built-in.")
+    parser.add_argument("--repeats", type=int, default=RATE_REPEATS,
+                        help="Timed passes of the rate section (the median is reported).")
     parser.add_argument("--checkpoints", type=Path, default=None,
                         help="Folder of <method>/seed-0 checkpoints (default: untrained).")
     args = parser.parse_args(argv)
@@ -229,8 +244,10 @@ def main(argv: list[str] | None = None) -> int:
     with tempfile.TemporaryDirectory(prefix="bcnav-bench-eval-") as tmp:
         checkpoints = args.checkpoints or _untrained_checkpoints(Path(tmp))
         for section in args.only:
-            {"rate": bench_rate, "breakdown": bench_breakdown, "scale": bench_scale,
-             "paper": bench_paper}[section](
+            if section == "rate":
+                bench_rate(params, checkpoints, args.trials, worlds, max(1, args.repeats))
+                continue
+            {"breakdown": bench_breakdown, "scale": bench_scale, "paper": bench_paper}[section](
                 params, checkpoints, args.trials, worlds)
     return 0
 
