@@ -106,3 +106,28 @@ def test_without_numba_there_is_no_kernel(monkeypatch):
     assert _policy().eval_kernel() is None
     for method in ("bojarski", "pfeiffer"):  # the baselines have none
         assert make_policy(method, default_config(method), stats={}).eval_kernel() is None
+
+
+def test_push_and_choose_is_push_then_the_kernels_argmax():
+    """One compiled call leaves the stack as StateStack.push leaves it and returns the class
+    of the pushed stack's logits; the rollout uses it for bc (not for bc_masked)."""
+    policy = _policy(seed=3)
+    kernel = policy.eval_kernel()
+    pushed, fused = StateStack(2), StateStack(2)
+    rng = np.random.default_rng(8)
+    for _ in range(60):
+        lidar = rng.uniform(0.0, 10.0, 72).astype(np.float32)
+        semantic = (rng.uniform(0.0, 1.0, 72) > 0.8).astype(np.float32)
+        bearing, distance = float(rng.uniform(-3.2, 3.2)), float(rng.uniform(0.0, 25.0))
+        stacked = pushed.push(State(lidar, semantic, bearing, distance))
+        expected = int(np.argmax(kernel.logits(stacked.f_l, stacked.f_c, stacked.f_B,
+                                               stacked.f_D)))
+        assert kernel.push_and_choose(fused, lidar, semantic, bearing, distance) == expected
+        now = fused.current()
+        for name in ("f_l", "f_c", "f_B", "f_D"):
+            assert getattr(now, name).tobytes() == getattr(stacked, name).tobytes()
+    with pytest.raises(ValueError, match=r"lidar and semantic of shape \(72,\)"):
+        kernel.push_and_choose(fused, np.zeros(10, np.float32), semantic, 0.0, 1.0)
+    chooser = PolicyChooser(policy, stack=None, actions=ActionParams())
+    masked = PolicyChooser(policy, stack=None, actions=ActionParams(), masked=True)
+    assert chooser.pushes_and_chooses and not masked.pushes_and_chooses

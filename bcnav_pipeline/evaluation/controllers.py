@@ -28,7 +28,7 @@ from bcnav_pipeline.constants import (
     OBS_SEMANTIC,
     OBS_SEMANTIC_STACK,
 )
-from bcnav_pipeline.features import StackedState, encode_bearing, goal_features
+from bcnav_pipeline.features import StackedState, StateStack, encode_bearing, goal_features
 from bcnav_pipeline.nav.costmap import INSCRIBED
 from bcnav_pipeline.nav.global_planner import NoPathError, lookahead_point
 from bcnav_pipeline.nav.stack import NavStack
@@ -92,6 +92,19 @@ class PolicyChooser:
         with torch.inference_mode():  # (~10-20 % cheaper than no_grad for this small model)
             out = forward(*policy.processor.inputs(stacked_columns(stacked)))
         return out.reshape(-1).numpy()
+
+    @property
+    def pushes_and_chooses(self) -> bool:
+        """Whether :meth:`push_and_choose` is available (a compiled kernel, not masked)."""
+        return self._kernel is not None and not self.masked
+
+    def push_and_choose(self, stack: StateStack, lidar_m: np.ndarray, semantic: np.ndarray,
+                        bearing_rad: float, distance_m: float) -> int:
+        """``choose(stack.push(State(...)), ...)`` in one compiled call (the kernel's
+        :meth:`~bcnav_pipeline.policies.bc.eval_kernel_bc.BCEvalKernel.push_and_choose`);
+        only where :attr:`pushes_and_chooses`."""
+        assert self.pushes_and_chooses
+        return self._kernel.push_and_choose(stack, lidar_m, semantic, bearing_rad, distance_m)
 
     def _waypoint_pose(self, cls: int, pose: np.ndarray) -> np.ndarray:
         wp = class_to_world_waypoint(cls, pose, self.actions)

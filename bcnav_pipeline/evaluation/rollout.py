@@ -154,6 +154,8 @@ def run_waypoint_trial(
     commands: list[tuple[float, float]] = []
     states = StateStack.from_params(settings.features)
     chooser.reset()
+    # the stack push and the policy in one compiled call, when the chooser has one
+    fused = bool(getattr(chooser, "pushes_and_chooses", False))
     velocity = (0.0, 0.0)
     classes: list[int] = []
     gx, gy, radius_m = float(goal[0]), float(goal[1]), settings.success_radius_m
@@ -175,9 +177,13 @@ def run_waypoint_trial(
     while decisions < settings.max_decisions and not at_goal(pose):
         scan = sim.scan(lidar_noise_std_m=settings.lidar_noise_std_m, rng=noise_rng)
         bearing, distance = goal_features(pose, goal)
-        # views of the stack: the chooser reads them at once, nothing keeps them
-        stacked = states.push(State(scan.lidar_m, scan.semantic, bearing, distance), copy=False)
-        cls = int(chooser.choose(stacked, pose, goal))
+        if fused:
+            cls = chooser.push_and_choose(states, scan.lidar_m, scan.semantic, bearing, distance)
+        else:
+            # views of the stack: the chooser reads them at once, nothing keeps them
+            stacked = states.push(State(scan.lidar_m, scan.semantic, bearing, distance),
+                                  copy=False)
+            cls = int(chooser.choose(stacked, pose, goal))
         classes.append(cls)
         decisions += 1
         if not 0 <= cls < len(robot_wps):

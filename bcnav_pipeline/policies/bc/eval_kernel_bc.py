@@ -25,6 +25,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from bcnav_pipeline.constants import OBS_DISTANCE_STACK, OBS_LIDAR_STACK
+from bcnav_pipeline.features import StateStack, bearing_bin
 from bcnav_pipeline.numba_compat import AVAILABLE, njit
 
 if TYPE_CHECKING:
@@ -81,6 +82,28 @@ def _logits(lidar: np.ndarray, semantic: np.ndarray, bearing: np.ndarray, distan
     return np.dot(head_w, features) + head_b
 
 
+@njit(cache=True, nogil=True)
+def _push_and_choose(f_l: np.ndarray, f_c: np.ndarray, f_B: np.ndarray, f_D: np.ndarray,
+                     lidar: np.ndarray, semantic: np.ndarray, bearing_bin: int,
+                     distance_m: float, scalars: np.ndarray, conv_w: np.ndarray,
+                     conv_b: np.ndarray, head_w: np.ndarray, head_b: np.ndarray, pool: int,
+                     padded: np.ndarray, conv: np.ndarray, features: np.ndarray) -> int:
+    """:meth:`StateStack.push` of one state on the stack buffers ``f_*`` (in place, the same
+    float32 values), then the index of the largest of :func:`_logits` (``np.argmax``'s)."""
+    for i in range(f_l.shape[0] - 1, 0, -1):
+        f_l[i] = f_l[i - 1]
+        f_c[i] = f_c[i - 1]
+        f_B[i] = f_B[i - 1]
+        f_D[i] = f_D[i - 1]
+    f_l[0] = lidar
+    f_c[0] = semantic
+    f_B[0] = 0.0
+    f_B[0, bearing_bin] = 1.0
+    f_D[0] = distance_m
+    return int(np.argmax(_logits(f_l, f_c, f_B, f_D, scalars, conv_w, conv_b, head_w, head_b,
+                                 pool, padded, conv, features)))
+
+
 def supports(model: BCModel) -> bool:
     """True when numba is installed (the kernel is compiled; in plain Python it would be far
     slower than torch)."""
@@ -119,6 +142,24 @@ class BCEvalKernel:
         return _logits(_f32(f_l), _f32(f_c), _f32(f_B), _f32(f_D), self._scalars, self._conv_w,
                        self._conv_b, self._head_w, self._head_b, self._pool, self._padded,
                        self._conv, self._features)
+
+
+    def push_and_choose(self, stack: StateStack, lidar_m: np.ndarray, semantic: np.ndarray,
+                        bearing_rad: float, distance_m: float) -> int:
+        """``stack.push(State(...))`` then the most probable class of the pushed stack, in one
+        compiled call on the stack's own buffers (the values ``push`` stores, the class
+        ``argmax(logits(...))`` gives)."""
+        shape = (stack.num_beams,)
+        if stack._f_l.shape != self._shape or np.shape(lidar_m) != shape or \
+                np.shape(semantic) != shape:
+            raise ValueError(f"expected a stack of shape {self._shape} and lidar and semantic of "
+                             f"shape {shape}, got {stack._f_l.shape}, {np.shape(lidar_m)} and "
+                             f"{np.shape(semantic)}")
+        return _push_and_choose(
+            stack._f_l, stack._f_c, stack._f_B, stack._f_D, _f32(lidar_m), _f32(semantic),
+            bearing_bin(bearing_rad, stack.bearing_bins), float(distance_m), self._scalars,
+            self._conv_w, self._conv_b, self._head_w, self._head_b, self._pool, self._padded,
+            self._conv, self._features)
 
 
 def _f32(x: np.ndarray) -> np.ndarray:
