@@ -144,12 +144,12 @@ def bench_breakdown(params, checkpoints: Path, trials: int, worlds: list[str]) -
     _warm(jobs)
     timers = {
         "scan": _Timer(Simulation.scan),
-        "policy": _Timer(controllers.PolicyChooser.choose),
+        "policy": _Timer(controllers.PolicyChooser.push_and_choose),
         "goal map": _Timer(DWAPlanner._ensure_goal_map),
         "drive loop": _Timer(compiled_drive.drive_kinematic),
     }
     with (mock.patch.object(Simulation, "scan", lambda self, *a, **k: timers["scan"](self, *a, **k)),
-          mock.patch.object(controllers.PolicyChooser, "choose",
+          mock.patch.object(controllers.PolicyChooser, "push_and_choose",
                             lambda self, *a: timers["policy"](self, *a)),
           mock.patch.object(DWAPlanner, "_ensure_goal_map",
                             lambda self, *a: timers["goal map"](self, *a)),
