@@ -200,9 +200,12 @@ class StateStack:
         self._f_B[0] = 0.0  # encode_bearing, in place
         self._f_B[0, bearing_bin(state.bearing_rad, self.bearing_bins)] = 1.0
         self._f_D[0] = state.distance_m
-        if not copy:
-            return StackedState(f_l=self._f_l, f_c=self._f_c, f_B=self._f_B, f_D=self._f_D)
-        return self.current()
+        return self.current() if copy else self.buffers
+
+    @property
+    def buffers(self) -> StackedState:
+        """The stack's own arrays (not copies): what :meth:`push` updates in place."""
+        return StackedState(f_l=self._f_l, f_c=self._f_c, f_B=self._f_B, f_D=self._f_D)
 
     def current(self) -> StackedState:
         return StackedState(

@@ -249,21 +249,23 @@ def goal_map(costmap: Costmap, goal_xy_m: np.ndarray, cost_weight: float,
     return GoalMap(costmap, table)
 
 
-def window_goal_map(costmap: Costmap, lo_xy_m: tuple[float, float],
-                    hi_xy_m: tuple[float, float], goal_xy_m: np.ndarray, cost_weight: float,
+def window_goal_map(costmap: Costmap, lo_xy_m: np.ndarray, hi_xy_m: np.ndarray,
+                    goal_xy_m: np.ndarray, cost_weight: float,
                     snap_radius_m: float = 0.5) -> GoalMap:
-    """``goal_map(costmap.window(lo, hi), goal, ...)``: with numba the window and its
-    potential in one compiled call (:func:`grid_dijkstra.window_goal_potential_table`, the
-    same cells and floats). Finite coordinates only."""
+    """``goal_map(costmap.window(lo, hi), goal, ...)``: with numba and coordinates of sane
+    size, the window and its potential in one compiled call
+    (:func:`grid_dijkstra.window_goal_potential_table`, the same cells and floats)."""
     goal = np.asarray(goal_xy_m, dtype=np.float64)
-    if not grid_dijkstra.AVAILABLE:
+    coords = (float(lo_xy_m[0]), float(lo_xy_m[1]), float(hi_xy_m[0]), float(hi_xy_m[1]),
+              float(goal[0]), float(goal[1]))
+    # (non-finite or far-off coordinates go the numpy way, whose cell clipping they reach)
+    if not grid_dijkstra.AVAILABLE or not all(abs(c) < 1e9 for c in coords):
         return goal_map(costmap.window(np.asarray(lo_xy_m), np.asarray(hi_xy_m)), goal,
                         cost_weight, snap_radius_m)
     ox, oy = costmap.origin_xy_m
     table, ix0, iy0, ix1, iy1 = grid_dijkstra.window_goal_potential_table(
         costmap.cost, costmap.distance_m, float(costmap.resolution_m), float(ox), float(oy),
-        float(lo_xy_m[0]), float(lo_xy_m[1]), float(hi_xy_m[0]), float(hi_xy_m[1]),
-        float(goal[0]), float(goal[1]), float(cost_weight),
+        *coords, float(cost_weight),
         math.ceil(snap_radius_m / costmap.resolution_m), grid_dijkstra._STEPS,
         grid_dijkstra.step_lengths_m(costmap.resolution_m))
     return GoalMap(costmap.cells_window(ix0, iy0, ix1, iy1), table)

@@ -43,7 +43,7 @@ from bcnav_pipeline.config import LocalPlannerParams, RobotParams
 from bcnav_pipeline.nav import dwa_kernel
 from bcnav_pipeline.nav.costmap import INSCRIBED, Costmap
 from bcnav_pipeline.nav.footprint import Footprint
-from bcnav_pipeline.nav.global_planner import GoalMap, goal_map, window_goal_map
+from bcnav_pipeline.nav.global_planner import GoalMap, window_goal_map
 
 Status = Literal["driving", "reached", "blocked"]
 Outcome = Literal["reached", "blocked", "timed_out", "collided", "stopped"]
@@ -176,18 +176,9 @@ class DWAPlanner:
         assert self.goal_costmap is not None
         key = (float(goal[0]), float(goal[1]))
         if self._goal_map_for != key:
-            (px, py), (gx, gy) = (float(pose[0]), float(pose[1])), key
-            if abs(px) < 1e9 and abs(py) < 1e9 and abs(gx) < 1e9 and abs(gy) < 1e9:  # finite
-                # np.minimum's floats, in scalars
-                lo = (min(px, gx) - _GOAL_MAP_MARGIN_M, min(py, gy) - _GOAL_MAP_MARGIN_M)
-                hi = (max(px, gx) + _GOAL_MAP_MARGIN_M, max(py, gy) + _GOAL_MAP_MARGIN_M)
-                self._goal_map = window_goal_map(self.goal_costmap, lo, hi, goal,
-                                                 self.cost_weight)
-            else:
-                lo = np.minimum(pose[:2], goal) - _GOAL_MAP_MARGIN_M
-                hi = np.maximum(pose[:2], goal) + _GOAL_MAP_MARGIN_M
-                self._goal_map = goal_map(self.goal_costmap.window(lo, hi), goal,
-                                          self.cost_weight)
+            lo = np.minimum(pose[:2], goal) - _GOAL_MAP_MARGIN_M
+            hi = np.maximum(pose[:2], goal) + _GOAL_MAP_MARGIN_M
+            self._goal_map = window_goal_map(self.goal_costmap, lo, hi, goal, self.cost_weight)
             self._goal_map_for = key
         assert self._goal_map is not None
         return self._goal_map

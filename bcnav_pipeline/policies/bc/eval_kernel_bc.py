@@ -150,13 +150,14 @@ class BCEvalKernel:
         compiled call on the stack's own buffers (the values ``push`` stores, the class
         ``argmax(logits(...))`` gives)."""
         shape = (stack.num_beams,)
-        if stack._f_l.shape != self._shape or np.shape(lidar_m) != shape or \
+        buffers = stack.buffers
+        if buffers.f_l.shape != self._shape or np.shape(lidar_m) != shape or \
                 np.shape(semantic) != shape:
             raise ValueError(f"expected a stack of shape {self._shape} and lidar and semantic of "
-                             f"shape {shape}, got {stack._f_l.shape}, {np.shape(lidar_m)} and "
+                             f"shape {shape}, got {buffers.f_l.shape}, {np.shape(lidar_m)} and "
                              f"{np.shape(semantic)}")
         return _push_and_choose(
-            stack._f_l, stack._f_c, stack._f_B, stack._f_D, _f32(lidar_m), _f32(semantic),
+            buffers.f_l, buffers.f_c, buffers.f_B, buffers.f_D, _f32(lidar_m), _f32(semantic),
             bearing_bin(bearing_rad, stack.bearing_bins), float(distance_m), self._scalars,
             self._conv_w, self._conv_b, self._head_w, self._head_b, self._pool, self._padded,
             self._conv, self._features)
