@@ -82,10 +82,18 @@ ingest:
   max_jump_m: 0.5
   scripted:
     clearance_m: 1.5
+    berth_spread_m: 0.5
+    bend_slope: 0.5
+    ordinary_clearance_m: 0.7
     speed_mps: 0.6
+    speed_spread_mps: 0.1
     speed_jitter_mps: 0.08
     heading_jitter_rad: 0.05
+    lateral_bias_m: 0.2
+    lateral_wander_m: 0.3
+    wander_correlation_s: 8.0
     reaction_lag_s: 0.3
+    reaction_lag_spread_s: 0.3
     lookahead_m: 1.2
     goal_tolerance_m: 0.3
     max_duration_s: 300.0

@@ -203,13 +203,48 @@ class GenerateParams(_Section):
 
 
 class ScriptedHumanParams(_Section):
-    """The scripted human stand-in (demos/scripted)."""
+    """The scripted human stand-in (demos/scripted: its docstring states the operator model)."""
 
-    clearance_m: float = Field(1.5, ge=0, description="Berth kept around target obstacles [m].")
-    speed_mps: float = Field(0.6, gt=0, description="Mean driving speed [m/s].")
-    speed_jitter_mps: float = Field(0.08, ge=0, description="Speed noise std [m/s].")
-    heading_jitter_rad: float = Field(0.05, ge=0, description="Heading noise std [rad].")
-    reaction_lag_s: float = Field(0.3, ge=0, description="Operator reaction lag [s].")
+    clearance_m: float = Field(
+        1.5, ge=0, description="Least berth kept from a noticed target-labelled obstacle [m]."
+    )
+    berth_spread_m: float = Field(
+        0.5, ge=0, description="Each demo keeps clearance_m plus a uniform draw from [0, this] [m]."
+    )
+    bend_slope: float = Field(
+        0.5, gt=0, description="Sideways shift of the bend per metre of route, easing in and out "
+        "around a target [m/m]."
+    )
+    ordinary_clearance_m: float = Field(
+        0.7, ge=0, description="The bend never takes the route nearer an unlabelled obstacle "
+        "than this (or than the unbent route was, if nearer) [m]."
+    )
+    speed_mps: float = Field(0.6, gt=0, description="Mean cruise speed over demos [m/s].")
+    speed_spread_mps: float = Field(
+        0.1, ge=0, description="Std of the per-demo cruise speed around speed_mps [m/s]."
+    )
+    speed_jitter_mps: float = Field(
+        0.08, ge=0, description="Within-demo speed noise std, AR(1) [m/s]."
+    )
+    heading_jitter_rad: float = Field(
+        0.05, ge=0, description="Within-demo heading noise std, AR(1) [rad]."
+    )
+    lateral_bias_m: float = Field(
+        0.2, ge=0, description="Std of each demo's own sideways offset from the route [m]."
+    )
+    lateral_wander_m: float = Field(
+        0.3, ge=0, description="Std of the operator's sideways wander of the aim point [m]."
+    )
+    wander_correlation_s: float = Field(
+        8.0, gt=0, description="Correlation time of the sideways wander [s]."
+    )
+    reaction_lag_s: float = Field(
+        0.3, ge=0, description="Least lag from percept to applied command [s]."
+    )
+    reaction_lag_spread_s: float = Field(
+        0.3, ge=0, description="Each demo's lag is reaction_lag_s plus a uniform draw from "
+        "[0, this] [s]."
+    )
     lookahead_m: float = Field(
         1.2, gt=0, description="Pure-pursuit aim distance along the route [m]."
     )

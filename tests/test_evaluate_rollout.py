@@ -183,12 +183,6 @@ def test_bc_masked_skips_waypoints_inside_inflated_obstacles(world, stack) -> No
     assert masked.masked_choices == 1
 
 
-def test_min_target_clearance(world) -> None:
-    # blue box: centre (6, 5), 1.5 x 1.5 m -> faces at x = 5.25 and y = 5.75
-    poses = np.array([[3.0, 5.0, 0.0], [4.25, 5.0, 0.0], [6.0, 7.0, 0.0]])
-    assert R.min_target_clearance_m(world, poses) == pytest.approx(1.0)
-
-
 def test_bc_masked_boxed_in_falls_back_to_the_clearest_waypoint(world, stack) -> None:
     # Near the south-west corner, facing it: every waypoint (2 m, -90..+90 deg) is off the map.
     pose = np.array([1.0, 1.0, -3 * math.pi / 4])

@@ -101,8 +101,8 @@ def test_rerun_is_identical_and_report_builds(evaluated) -> None:
     assert dataset_content_hash(evaluated / "datasets/simple/eval_rollouts") == hash_before
     run_stage(_project(evaluated), "report")
     metrics = json.loads((evaluated / "reports/metrics.json").read_text())
-    assert set(metrics["simple"]) == {"simple_train", "simple_test"}
-    assert set(metrics["simple"]["simple_test"]) == set(METHODS)
+    assert set(metrics["rows"]["simple"]) == {"simple_train", "simple_test"}
+    assert set(metrics["rows"]["simple"]["simple_test"]) == {*METHODS, "human"}
     html = (evaluated / "reports/index.html").read_text()
     assert "simple_train" in html and "6.0 s" in html  # the baselines' time budget
 

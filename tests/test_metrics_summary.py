@@ -1,4 +1,4 @@
-"""summarize_trials / per_task_table on a hand-built trials table (exact values)."""
+"""summarize_trials / seed_table / per_task_table on a hand-built trials table (exact values)."""
 
 from __future__ import annotations
 
@@ -8,31 +8,33 @@ import numpy as np
 import pytest
 from scipy import stats
 
-from bcnav_pipeline.evaluation.summary import per_task_table, summarize_trials
+from bcnav_pipeline.evaluation.summary import per_task_table, seed_table, summarize_trials
 from bcnav_pipeline.evaluation.trials import TrialRecord, trials_frame
 
 
 def _rec(method, success, inv, *, world="w_test", role="test", task="t1", seed=0, trial=0,
-         collided=False):
+         collided=False, target=1.0, other=0.8, passed=1, same=1):
     return TrialRecord(suite="s", world=world, world_role=role, task_id=task, method=method,
                        seed=seed, trial=trial, success=success, collided=collided,
                        timed_out=not success and not collided, decision_steps=5,
-                       path_length_m=10.0, time_s=20.0, min_target_clearance_m=1.0,
-                       inv_mhd=inv if success else math.nan, traj_x_m=[0.0, 1.0],
-                       traj_y_m=[0.0, 0.0])
+                       path_length_m=10.0, time_s=20.0, min_target_clearance_m=target,
+                       min_other_clearance_m=other, targets_passed=passed,
+                       targets_same_side=same, inv_mhd=inv if success else math.nan,
+                       traj_x_m=[0.0, 1.0], traj_y_m=[0.0, 0.0])
 
 
 @pytest.fixture()
 def table():
     recs = []
-    bc = [(True, 2.0), (True, 3.0), (True, 4.0), (False, 0)]
-    boj = [(True, 1.0), (False, 0), (False, 0), (False, 0)]
-    pfe = [(True, 1.5), (True, 2.5), (False, 0), (True, 2.0)]
-    planner = [(True, 1.0), (True, 1.2), (True, 1.1), (True, 0.9)]
+    bc = [(True, 2.0, 1.6), (True, 3.0, 1.8), (True, 4.0, 2.0), (False, 0, 0.1)]
+    boj = [(True, 1.0, 0.5), (False, 0, 0.5), (False, 0, 0.5), (False, 0, 0.5)]
+    pfe = [(True, 1.5, 0.7), (True, 2.5, 0.6), (False, 0, 0.6), (True, 2.0, 0.8)]
+    planner = [(True, 1.0, 0.6), (True, 1.2, 0.6), (True, 1.1, 0.7), (True, 0.9, 0.6)]
     for method, outcomes in (("bc", bc), ("bojarski", boj), ("pfeiffer", pfe),
                              ("planner", planner)):
-        for k, (ok, inv) in enumerate(outcomes):
-            recs.append(_rec(method, ok, inv, trial=k, task=f"t{k % 2}",
+        for k, (ok, inv, target) in enumerate(outcomes):
+            recs.append(_rec(method, ok, inv, trial=k, task=f"t{k % 2}", target=target,
+                             same=int(method == "bc"),
                              collided=(method == "bojarski" and k == 1)))
     recs.append(_rec("bc", True, 5.0, world="w_train", role="train"))
     recs.append(_rec("bc", True, 6.0, world="w_train", role="train", trial=1))
@@ -48,13 +50,33 @@ def test_method_rows(table) -> None:
     assert bc["success_se"] == pytest.approx(np.std([1, 1, 1, 0], ddof=1) / 2)
     assert bc["inv_mhd_mean"] == pytest.approx(3.0)
     assert bc["inv_mhd_se"] == pytest.approx(1.0 / math.sqrt(3))
+    # clearances over the successful trials only: 1.6, 1.8, 2.0 (the failure's 0.1 is left out)
+    assert bc["target_clearance_median_m"] == pytest.approx(1.8)
+    assert (bc["target_clearance_q25_m"], bc["target_clearance_q75_m"]) == pytest.approx((1.7, 1.9))
+    assert bc["same_side_share"] == 1.0
     boj = m[(m["world"] == "w_test") & (m["method"] == "bojarski")].iloc[0]
     assert boj["collision_rate"] == 0.25 and boj["timeout_rate"] == 0.5
     assert math.isnan(boj["inv_mhd_se"])  # one successful trial
+    assert boj["same_side_share"] == 0.0
     assert bc["n_seeds"] == 1 and bc["success_seed_mean"] == bc["success_seed_ci_low"] == 0.75
 
 
-def test_comparisons_families_and_p_values(table) -> None:
+def test_seed_values_and_bootstrap_over_seeds() -> None:
+    recs = [_rec("bc", True, 1.0 + s, seed=s, trial=k, target=1.0 + 0.5 * s + 0.1 * k)
+            for s in range(3) for k in range(3)]
+    recs.append(_rec("bc", False, 0.0, seed=2, trial=3, target=0.0))
+    seeds = seed_table(trials_frame(recs))
+    assert list(seeds["seed"]) == [0, 1, 2]
+    assert list(seeds["success"]) == [1.0, 1.0, 0.75]
+    assert list(seeds["inv_mhd"]) == pytest.approx([1.0, 2.0, 3.0])
+    assert list(seeds["target_clearance_m"]) == pytest.approx([1.1, 1.6, 2.1])
+    row = summarize_trials(trials_frame(recs), bootstrap_samples=500).methods.iloc[0]
+    assert row["n_seeds"] == 3
+    assert row["target_clearance_m_seed_mean"] == pytest.approx(1.6)
+    assert 1.1 <= row["target_clearance_m_seed_ci_low"] < 1.6 < row["target_clearance_m_seed_ci_high"] <= 2.1
+
+
+def test_comparisons_families_directions_and_p_values(table) -> None:
     c = summarize_trials(table).comparisons
     test_world = c[c["world"] == "w_test"]
     base = test_world[test_world["family"] == "baselines"]
@@ -63,9 +85,14 @@ def test_comparisons_families_and_p_values(table) -> None:
     row = base[(base["other"] == "pfeiffer") & (base["metric"] == "inv_mhd")].iloc[0]
     ref = stats.ttest_ind([2.0, 3.0, 4.0], [1.5, 2.5, 2.0], equal_var=False)
     assert row["p_value"] == pytest.approx(ref.pvalue)
-    assert (row["n_reference"], row["n_other"]) == (3, 3)
+    assert (row["n_reference"], row["n_other"], row["direction"]) == (3, 3, 1)
+    berth = test_world[test_world["family"] == "clearance"]
+    assert list(berth["other"]) == ["planner"] and list(berth["metric"]) == ["target_clearance"]
+    assert berth.iloc[0]["direction"] == 1 and berth.iloc[0]["alpha_corrected"] == 0.05
     extra = test_world[test_world["family"] == "extra"]
     assert list(extra["other"].unique()) == ["planner"] and (extra["alpha_corrected"] == 0.05).all()
+    # the planner succeeds more often than bc: direction -1, whatever the significance
+    assert extra[extra["metric"] == "success"].iloc[0]["direction"] == -1
     assert c[c["world"] == "w_train"].empty  # bc alone: nothing to compare
 
 
@@ -73,6 +100,7 @@ def test_per_task_table(table) -> None:
     t = per_task_table(table[table["world"] == "w_test"])
     bc_t0 = t[(t["method"] == "bc") & (t["task_id"] == "t0")].iloc[0]
     assert (bc_t0["n_trials"], bc_t0["success_rate"], bc_t0["inv_mhd_mean"]) == (2, 1.0, 3.0)
+    assert bc_t0["target_clearance_median_m"] == pytest.approx(1.8)
     bc_t1 = t[(t["method"] == "bc") & (t["task_id"] == "t1")].iloc[0]
     assert bc_t1["success_rate"] == 0.5 and bc_t1["inv_mhd_mean"] == 3.0
 

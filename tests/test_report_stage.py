@@ -25,9 +25,9 @@ def test_report_stage_writes_page_metrics_and_figures(tmp_path, monkeypatch) -> 
     metrics = json.loads((root / "reports" / "metrics.json").read_text())
     trials = pd.read_parquet(root / "stages" / "evaluate" / SUITE / "trials.parquet")
     bc = trials[(trials["world"] == "synthetic_train") & (trials["method"] == "bc")]
-    assert metrics[SUITE]["synthetic_train"]["bc"]["success_rate"] == pytest.approx(
+    assert metrics["rows"][SUITE]["synthetic_train"]["bc"]["success_rate"] == pytest.approx(
         bc["success"].mean())
-    assert metrics[SUITE]["synthetic_train"]["bc"]["n_trials"] == len(bc)
+    assert metrics["rows"][SUITE]["synthetic_train"]["bc"]["n_trials"] == len(bc)
     figures = sorted(p.name for p in (root / "reports" / "figures").iterdir())
     assert figures == [f"{SUITE}_synthetic_test_fig3.png", f"{SUITE}_synthetic_test_fig4.svg",
                        f"{SUITE}_synthetic_train_fig3.png", f"{SUITE}_synthetic_train_fig4.svg"]

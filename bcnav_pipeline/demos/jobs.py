@@ -94,20 +94,17 @@ def _router(world_name: str, params: Params) -> Any:
     from bcnav_pipeline.nav.stack import NavStack
 
     def build() -> Any:
-        stack = NavStack.build(load_world(world_name), params.nav, params.sim,
-                               semantic_extra_inflation_m=params.ingest.scripted.clearance_m)
-        return stack.global_planner
+        return NavStack.build(load_world(world_name), params.nav, params.sim).global_planner
 
     return _cached("router", world_name, params, build)
 
 
 def run_script_job(job: ScriptJob, params: Params) -> Recording:
     """Drive one scripted demonstration in the simulator."""
-    world = load_world(job.world)
     rec = scripted_demo(
-        _simulation(job.world, params), _router(job.world, params), job.world, job.task_id,
-        world.tasks[job.task_id], params.ingest.scripted, params.sim.robot,
-        params.sim.control_rate_hz, job.seed,
+        _simulation(job.world, params), _router(job.world, params), load_world(job.world),
+        job.task_id, params.ingest.scripted, params.sim.robot, params.sim.control_rate_hz,
+        params.sim.semantic.max_range_m, job.seed,
     )
     return rec.with_(origin=f"{job.world}/{job.task_id}/demo_{job.index:02d}.csv")
 

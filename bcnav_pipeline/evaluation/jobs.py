@@ -200,11 +200,11 @@ def run_job(job: EvalJob) -> list[TrialRollout]:
 
 def _run_job(job: EvalJob) -> list[TrialRollout]:
     from bcnav_pipeline.config import Params
+    from bcnav_pipeline.evaluation import clearance
     from bcnav_pipeline.evaluation import controllers as C
     from bcnav_pipeline.evaluation.rollout import (
         RolloutSettings,
         jittered_start,
-        min_target_clearance_m,
         run_velocity_trial,
         run_waypoint_trial,
         trial_rngs,
@@ -227,6 +227,8 @@ def _run_job(job: EvalJob) -> list[TrialRollout]:
         chooser = C.PolicyChooser(_policy(job.checkpoint), stack, params.actions,
                                   masked=job.method == Mth.BC_MASKED)
     reference = np.asarray(job.reference_xy) if job.reference_xy is not None else None
+    passed = [] if reference is None else clearance.passed_groups(
+        reference, clearance.target_groups(world, params.sim.robot.width_m))
     out = []
     for k in job.trials:
         start_rng, noise_rng = trial_rngs(params.evaluate.seed, job.world, job.task_id, k)
@@ -237,6 +239,8 @@ def _run_job(job: EvalJob) -> list[TrialRollout]:
             outcome = run_velocity_trial(sim, controller, start, goal, settings, noise_rng)
         else:
             outcome = run_waypoint_trial(sim, stack, chooser, start, goal, settings, noise_rng)
+        clear = clearance.path_clearance(world, outcome.poses[:, :2])
+        n_passed, n_same = clearance.same_side_counts(outcome.poses[:, :2], passed)
         inv = math.nan
         if outcome.success and reference is not None and len(outcome.poses) >= 2:
             inv = trajectory_inverse_mhd(outcome.poses[:, :2], reference,
@@ -247,7 +251,8 @@ def _run_job(job: EvalJob) -> list[TrialRollout]:
             collided=outcome.collided, timed_out=outcome.timed_out,
             decision_steps=outcome.decision_steps, path_length_m=outcome.path_length_m,
             time_s=outcome.time_s,
-            min_target_clearance_m=min_target_clearance_m(world, outcome.poses),
+            min_target_clearance_m=clear.target_m, min_other_clearance_m=clear.other_m,
+            targets_passed=n_passed, targets_same_side=n_same,
             inv_mhd=inv, traj_x_m=outcome.poses[:, 0].tolist(),
             traj_y_m=outcome.poses[:, 1].tolist(),
         )

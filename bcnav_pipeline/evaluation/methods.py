@@ -4,7 +4,9 @@
 family of Welch t-tests that Fig. 4 marks with ***). The extra rows are references and
 ablations: the classical planner alone, ``bc`` straight from pretraining (no fine-tuning),
 ``bc`` trained on the human demonstrations only, and ``bc`` with the action mask that never
-sends a waypoint inside the inflated obstacles (the paper's suggested fix, §5).
+sends a waypoint inside the inflated obstacles (the paper's suggested fix, §5). ``human`` is
+not a method: it names the held-out human demonstrations when they are summarised beside the
+methods as the reference row.
 """
 
 from __future__ import annotations
@@ -16,10 +18,14 @@ PLANNER = "planner"
 BC_PRETRAIN_ONLY = "bc_pretrain_only"
 BC_HUMAN_ONLY = "bc_human_only"
 BC_MASKED = "bc_masked"
+#: The held-out human demonstrations, summarised like a method: the reference row.
+HUMAN = "human"
 
 BASELINES: tuple[str, ...] = (BOJARSKI, PFEIFFER)
 EXTRA_ROWS: tuple[str, ...] = (PLANNER, BC_PRETRAIN_ONLY, BC_HUMAN_ONLY, BC_MASKED)
 ALL_METHODS: tuple[str, ...] = (PROPOSED, *BASELINES, *EXTRA_ROWS)
+#: Rows of the report in order: the methods, then the human reference.
+ALL_ROWS: tuple[str, ...] = (*ALL_METHODS, HUMAN)
 
 # Methods that act at the control rate (v, omega) instead of choosing waypoints.
 END_TO_END: frozenset[str] = frozenset(BASELINES)
@@ -32,6 +38,7 @@ DISPLAY_NAMES: dict[str, str] = {
     BC_PRETRAIN_ONLY: "BC, no fine-tuning",
     BC_HUMAN_ONLY: "BC, human data only",
     BC_MASKED: "BC + obstacle mask",
+    HUMAN: "Held-out humans (reference)",
 }
 
 
@@ -41,6 +48,8 @@ def display_name(method: str) -> str:
 
 
 def ordered(methods: list[str] | tuple[str, ...] | set[str]) -> list[str]:
-    """``methods`` in the canonical report order; unknown names follow, sorted."""
+    """``methods`` in the canonical report order; unknown names follow, sorted, then the human
+    reference."""
     known = [m for m in ALL_METHODS if m in methods]
-    return known + sorted(set(methods) - set(ALL_METHODS))
+    unknown = sorted(set(methods) - set(ALL_ROWS))
+    return known + unknown + ([HUMAN] if HUMAN in methods else [])

@@ -226,6 +226,12 @@ class Comparison:
     alpha_corrected: float
     significant: bool
 
+    @property
+    def direction(self) -> int:
+        """+1 when the reference's mean is the larger, -1 when the other's is, 0 otherwise."""
+        diff = self.mean_reference - self.mean_other
+        return 0 if math.isnan(diff) or diff == 0.0 else (1 if diff > 0 else -1)
+
 
 def compare_against_reference(
     reference_values: ArrayLike,

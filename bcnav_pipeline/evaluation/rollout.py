@@ -28,8 +28,7 @@ from bcnav_pipeline.evaluation.controllers import VelocityController, WaypointCh
 from bcnav_pipeline.features import State, StateStack, goal_features
 from bcnav_pipeline.nav.local_planner import drive_to_waypoint
 from bcnav_pipeline.nav.stack import NavStack
-from bcnav_pipeline.worlds import Task, World
-from bcnav_pipeline.worlds.geometry import distance_to_obstacles_m
+from bcnav_pipeline.worlds import Task
 
 MAX_START_RESAMPLES = 20
 
@@ -110,15 +109,6 @@ def jittered_start(task: Task, ev: EvaluateParams, rng: np.random.Generator,
         if is_free(np.array(pose)):
             return pose
     return (x0, y0, task.start_yaw_rad)
-
-
-def min_target_clearance_m(world: World, poses: np.ndarray) -> float:
-    """Minimum distance from the robot centre to a target-labelled obstacle's surface [m]
-    along the trajectory (inf when the world has none)."""
-    targets = world.target_obstacles()
-    if not targets or len(poses) == 0:
-        return math.inf
-    return float(distance_to_obstacles_m(poses[:, :2], targets).min())
 
 
 def _pose(sim: Any) -> np.ndarray:

@@ -11,6 +11,7 @@ import math
 
 import numpy as np
 
+from bcnav_pipeline.evaluation import clearance
 from bcnav_pipeline.evaluation import methods as Mth
 from bcnav_pipeline.evaluation.metrics import average_demonstration, trajectory_inverse_mhd
 from bcnav_pipeline.evaluation.trials import TrialRecord, trials_frame
@@ -102,9 +103,10 @@ def synthetic_trials(
             task_demos = synthetic_demos(world, task_id, seed=int(rng.integers(1 << 31)))
             demos[(name, task_id)] = task_demos
             reference = average_demonstration(task_demos, n_points=100)
+            passed = clearance.passed_groups(reference, clearance.target_groups(world, 0.67))
             for method in methods:
                 p_success, noise_m = _PROFILE.get(method, (0.5, 1.0))
-                for s in seeds:
+                for s in (seeds[:1] if method == Mth.PLANNER else seeds):
                     for k in range(trials_per_task):
                         traj = _rollout(reference, noise_m, rng)
                         success = bool(rng.random() < p_success)
@@ -112,13 +114,17 @@ def synthetic_trials(
                         if not success:
                             traj = traj[: max(2, int(len(traj) * rng.uniform(0.2, 0.9)))]
                         length = float(np.sum(np.linalg.norm(np.diff(traj, axis=0), axis=1)))
+                        clear = clearance.path_clearance(world, traj)
+                        n_passed, n_same = clearance.same_side_counts(traj, passed)
                         records.append(TrialRecord(
                             suite=suite, world=name, world_role=role, task_id=task_id,
                             method=method, seed=s, trial=k, success=success, collided=collided,
                             timed_out=not success and not collided,
                             decision_steps=math.ceil(length / 2.0),
                             path_length_m=length, time_s=length / 0.8,
-                            min_target_clearance_m=float(abs(rng.normal(1.5, 0.5))),
+                            min_target_clearance_m=clear.target_m,
+                            min_other_clearance_m=clear.other_m,
+                            targets_passed=n_passed, targets_same_side=n_same,
                             inv_mhd=trajectory_inverse_mhd(traj, reference) if success
                             else math.nan,
                             traj_x_m=traj[:, 0].tolist(), traj_y_m=traj[:, 1].tolist(),

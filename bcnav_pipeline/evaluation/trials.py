@@ -20,6 +20,10 @@ path_length_m              float     length of the driven path [m]
 time_s                     float     simulated time [s]
 min_target_clearance_m     float     minimum distance from the robot centre to the surface of
                                      a target-labelled obstacle [m] (inf if none in the world)
+min_other_clearance_m      float     the same for every other obstacle, walls included [m]
+targets_passed             int       target groups the average human demonstration of the task
+                                     passes (:mod:`bcnav_pipeline.evaluation.clearance`)
+targets_same_side          int       of those, the ones this trial passes on the same side
 inv_mhd                    float     1 / modified Hausdorff distance to the average human
                                      demonstration [1/m]; NaN for unsuccessful trials
 traj_x_m, traj_y_m         list      the driven trajectory at the control rate [m]
@@ -49,6 +53,9 @@ TRIAL_COLUMNS: dict[str, str] = {
     "path_length_m": "float64",
     "time_s": "float64",
     "min_target_clearance_m": "float64",
+    "min_other_clearance_m": "float64",
+    "targets_passed": "int64",
+    "targets_same_side": "int64",
     "inv_mhd": "float64",
     "traj_x_m": "object",
     "traj_y_m": "object",
@@ -76,6 +83,9 @@ class TrialRecord:
     path_length_m: float
     time_s: float
     min_target_clearance_m: float
+    min_other_clearance_m: float = math.inf
+    targets_passed: int = 0
+    targets_same_side: int = 0
     inv_mhd: float = math.nan
     traj_x_m: list[float] = field(default_factory=list)
     traj_y_m: list[float] = field(default_factory=list)

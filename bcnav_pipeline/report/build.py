@@ -23,21 +23,23 @@ import numpy as np
 import pandas as pd
 
 from bcnav_pipeline.config import ReportParams
-from bcnav_pipeline.evaluation import methods as Mth
+from bcnav_pipeline.evaluation import methods
+from bcnav_pipeline.evaluation.claims import check_claims
+from bcnav_pipeline.evaluation.human_reference import human_trials
 from bcnav_pipeline.evaluation.metrics import average_demonstration
-from bcnav_pipeline.evaluation.summary import Summary, summarize_trials
+from bcnav_pipeline.evaluation.summary import (
+    SEED_VALUES,
+    Summary,
+    per_task_table,
+    summarize_trials,
+)
 from bcnav_pipeline.evaluation.trials import trajectory_xy
 from bcnav_pipeline.report import figures
 from bcnav_pipeline.report.html import render_page
 from bcnav_pipeline.worlds import World
 
-METRIC_FIELDS = (
-    "n_trials", "n_success", "success_rate", "success_se", "success_wilson_low",
-    "success_wilson_high", "inv_mhd_mean", "inv_mhd_se", "collision_rate", "timeout_rate",
-    "decision_steps_mean", "path_length_m_mean", "time_s_mean", "min_target_clearance_m_mean",
-    "n_seeds", "success_seed_mean", "success_seed_ci_low", "success_seed_ci_high",
-    "inv_mhd_seed_mean", "inv_mhd_seed_ci_low", "inv_mhd_seed_ci_high",
-)
+#: The robot width the passing-side groups use when the params do not say [m].
+DEFAULT_ROBOT_WIDTH_M = 0.67
 
 
 @dataclass
@@ -66,6 +68,11 @@ class ReportInputs:
     stage_runs: dict[str, dict[str, Any]] = field(default_factory=dict)
     provenance: dict[str, Any] = field(default_factory=dict)
 
+    @property
+    def robot_width_m(self) -> float:
+        return float(self.params.get("sim", {}).get("robot", {}).get("width_m",
+                                                                      DEFAULT_ROBOT_WIDTH_M))
+
 
 @dataclass
 class WorldSection:
@@ -77,7 +84,6 @@ class WorldSection:
     fig4_svg: str
     fig3_png: bytes
     rows: pd.DataFrame
-    comparisons: pd.DataFrame
 
     @property
     def fig3_data_uri(self) -> str:
@@ -93,6 +99,7 @@ class ReportArtifacts:
     metrics: dict[str, Any]
     figures: dict[str, bytes]
     summary: Summary
+    claims: pd.DataFrame
 
 
 def _clean(value: Any) -> Any:
@@ -107,18 +114,34 @@ def _clean(value: Any) -> Any:
     return value
 
 
-def metrics_dict(summary: Summary) -> dict[str, Any]:
-    """``{suite: {world: {method: {metric: value, "p_<metric>_vs_bc": p, ...}}}}``, nested
-    so that ``dvc metrics show`` lists ``suite.world.method.metric``."""
-    out: dict[str, Any] = {}
+def metrics_dict(summary: Summary, claims: pd.DataFrame, per_task: pd.DataFrame
+                 ) -> dict[str, Any]:
+    """``metrics.json``: ``headline`` (seed means: suite.world.row.value), ``rows`` (every
+    summary figure: suite.world.row.figure), ``tests`` (suite.world.family.metric.other:
+    p, alpha, significant, direction), ``claims`` (suite.world.claim: holds, n_seeds) and
+    ``tasks`` (suite.world.task.row: per-task figures), nested so that ``dvc metrics show``
+    lists dotted names."""
+    out: dict[str, Any] = {"headline": {}, "rows": {}, "tests": {}, "claims": {}, "tasks": {}}
+    skip = {"suite", "world", "world_role", "method"}
     for row in summary.methods.to_dict("records"):
-        entry = {k: _clean(row[k]) for k in METRIC_FIELDS}
-        out.setdefault(row["suite"], {}).setdefault(row["world"], {})[row["method"]] = entry
+        where = (row["suite"], row["world"], row["method"])
+        headline = {v: _clean(row[f"{v}_seed_mean"]) for v in SEED_VALUES}
+        out["headline"].setdefault(where[0], {}).setdefault(where[1], {})[where[2]] = headline
+        out["rows"].setdefault(where[0], {}).setdefault(where[1], {})[where[2]] = {
+            k: _clean(v) for k, v in row.items() if k not in skip}
     for row in summary.comparisons.to_dict("records"):
-        entry = out[row["suite"]][row["world"]][row["other"]]
-        entry[f"p_{row['metric']}_vs_{row['reference']}"] = _clean(row["p_value"])
-        entry[f"significant_{row['metric']}_vs_{row['reference']}"] = bool(row["significant"])
-        entry[f"alpha_{row['metric']}_vs_{row['reference']}"] = _clean(row["alpha_corrected"])
+        node = out["tests"].setdefault(row["suite"], {}).setdefault(row["world"], {})
+        node.setdefault(row["family"], {}).setdefault(row["metric"], {})[row["other"]] = {
+            "p_value": _clean(row["p_value"]), "alpha": _clean(row["alpha_corrected"]),
+            "significant": bool(row["significant"]), "direction": int(row["direction"]),
+            "mean_bc": _clean(row["mean_reference"]), "mean_other": _clean(row["mean_other"])}
+    for row in claims.to_dict("records"):
+        node = out["claims"].setdefault(row["suite"], {}).setdefault(row["world"], {})
+        node[row["claim"]] = {"holds": int(row["holds"]), "n_seeds": int(row["n_seeds"])}
+    for row in per_task.to_dict("records"):
+        node = out["tasks"].setdefault(row["suite"], {}).setdefault(row["world"], {})
+        node.setdefault(row["task_id"], {})[row["method"]] = {
+            k: _clean(v) for k, v in row.items() if k not in {*skip, "task_id"}}
     return out
 
 
@@ -129,7 +152,7 @@ def sample_rollouts(trials: pd.DataFrame, per_method_task: int
     out: dict[str, list[tuple[np.ndarray, bool]]] = {}
     if per_method_task <= 0:
         return out
-    for method in Mth.ordered(set(trials["method"])):
+    for method in methods.ordered(set(trials["method"]) - {methods.HUMAN}):
         rows = trials[trials["method"] == method].assign(_fail=lambda d: ~d["success"])
         rows = rows.sort_values(["task_id", "_fail", "seed", "trial"], kind="stable")
         picked = rows.groupby("task_id", sort=True).head(per_method_task)
@@ -138,16 +161,21 @@ def sample_rollouts(trials: pd.DataFrame, per_method_task: int
     return out
 
 
+def _marks(comparisons: pd.DataFrame, suite: str, world: str) -> dict[tuple[str, str], str]:
+    if comparisons.empty:
+        return {}
+    of_world = comparisons[(comparisons["suite"] == suite) & (comparisons["world"] == world)
+                           & comparisons["family"].isin(["baselines", "clearance"])]
+    return {(r.metric, r.other): figures.significance_mark(bool(r.significant), int(r.direction))
+            for r in of_world.itertuples()}
+
+
 def _world_section(suite: str, role: str, world_name: str, inputs: ReportInputs,
                    summary: Summary, params: ReportParams, n_points: int) -> WorldSection:
     rows = summary.methods[(summary.methods["suite"] == suite)
                            & (summary.methods["world"] == world_name)]
-    comp = summary.comparisons
-    comp = comp[(comp["suite"] == suite) & (comp["world"] == world_name)] if not comp.empty \
-        else comp
-    marks = {(r.metric, r.other): bool(r.significant)
-             for r in comp.itertuples() if r.family == "baselines"} if not comp.empty else {}
-    fig4 = figures.success_mhd_bars_svg(rows, marks, f"{world_name} ({suite}, {role} world)")
+    fig4 = figures.fig4_svg(rows, _marks(summary.comparisons, suite, world_name),
+                            f"{world_name} ({suite}, {role} world)")
     world = inputs.worlds[world_name]
     demos = {task: d for (w, task), d in sorted(inputs.human_demos.items()) if w == world_name}
     averages = {task: average_demonstration(d, n_points) for task, d in demos.items() if d}
@@ -158,26 +186,35 @@ def _world_section(suite: str, role: str, world_name: str, inputs: ReportInputs,
         rollouts=sample_rollouts(world_trials, params.rollouts_per_method_in_map),
         title=f"{world_name}: human demonstrations and sample rollouts",
     )
-    return WorldSection(suite=suite, role=role, world=world_name, fig4_svg=fig4,
-                        fig3_png=fig3, rows=rows, comparisons=comp)
+    return WorldSection(suite=suite, role=role, world=world_name, fig4_svg=fig4, fig3_png=fig3,
+                        rows=rows)
 
 
 def build_report(inputs: ReportInputs, params: ReportParams | None = None,
                  n_points: int = 200) -> ReportArtifacts:
-    """Summaries, figures, metrics and the HTML page. ``n_points``: arc-length resampling of
-    the average human demonstration drawn in Fig. 3."""
+    """Summaries, claims, figures, metrics and the HTML page. ``n_points``: arc-length
+    resampling of the average human demonstrations (as in the evaluation)."""
     params = params or ReportParams()
-    summary = summarize_trials(inputs.trials, alpha=params.alpha,
-                               bootstrap_samples=params.bootstrap_samples, bootstrap_seed=0)
     keys = (inputs.trials[["suite", "world_role", "world"]].drop_duplicates()
             .sort_values(["suite", "world_role"], key=lambda s: s.map(
                 {"train": 0, "test": 1}) if s.name == "world_role" else s))
+    roles = {r.world: (r.suite, r.world_role) for r in keys.itertuples()}
+    human = human_trials(inputs.human_demos, inputs.worlds, roles, n_points=n_points,
+                         robot_width_m=inputs.robot_width_m)
+    summary = summarize_trials(inputs.trials, human, alpha=params.alpha,
+                               bootstrap_samples=params.bootstrap_samples, bootstrap_seed=0)
+    claims = check_claims(summary.seeds)
+    everything = pd.concat([inputs.trials, human], ignore_index=True) if not human.empty \
+        else inputs.trials
     sections = [_world_section(r.suite, r.world_role, r.world, inputs, summary, params, n_points)
                 for r in keys.itertuples()]
     figs: dict[str, bytes] = {}
     for s in sections:
         figs[f"{s.suite}_{s.world}_fig4.svg"] = s.fig4_svg.encode("utf-8")
         figs[f"{s.suite}_{s.world}_fig3.png"] = s.fig3_png
-    html = render_page(inputs=inputs, summary=summary, sections=sections, params=params)
-    return ReportArtifacts(html=html, metrics=metrics_dict(summary), figures=figs,
-                           summary=summary)
+    html = render_page(inputs=inputs, summary=summary, claims=claims, trials=everything,
+                       sections=sections, alpha=params.alpha,
+                       rollouts_per_method=params.rollouts_per_method_in_map)
+    return ReportArtifacts(html=html, metrics=metrics_dict(summary, claims,
+                                                           per_task_table(everything)),
+                           figures=figs, summary=summary, claims=claims)

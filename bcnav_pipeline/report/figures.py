@@ -1,5 +1,6 @@
-"""The report's figures as bytes (no files written here): the paper's Fig. 4 (bars) as SVG and
-Fig. 3 (world map with demonstrations and rollouts) as PNG. matplotlib with the Agg backend;
+"""The report's figures as bytes (no files written here): the paper's Fig. 4 (bars, with a
+third panel for the berth) as SVG and Fig. 3 (world map with demonstrations and rollouts) as
+PNG. matplotlib with the Agg backend;
 output is deterministic for the same input (fixed SVG hash salt, no dates in metadata).
 """
 
@@ -20,22 +21,21 @@ import pandas as pd
 from matplotlib.axes import Axes
 from matplotlib.patches import Circle, Polygon
 
-from bcnav_pipeline.evaluation import methods as Mth
+from bcnav_pipeline.evaluation import methods
 from bcnav_pipeline.worlds import World
 
 logger = logging.getLogger(__name__)
 
 METHOD_COLORS: dict[str, str] = {
-    Mth.PROPOSED: "#7b3fa0",
-    Mth.BOJARSKI: "#e08a1e",
-    Mth.PFEIFFER: "#2e9d4a",
-    Mth.PLANNER: "#7f7f7f",
-    Mth.BC_PRETRAIN_ONLY: "#b99ad0",
-    Mth.BC_HUMAN_ONLY: "#d0608f",
-    Mth.BC_MASKED: "#2d5fa8",
+    methods.PROPOSED: "#7b3fa0",
+    methods.BOJARSKI: "#e08a1e",
+    methods.PFEIFFER: "#2e9d4a",
+    methods.PLANNER: "#7f7f7f",
+    methods.BC_PRETRAIN_ONLY: "#b99ad0",
+    methods.BC_HUMAN_ONLY: "#d0608f",
+    methods.BC_MASKED: "#2d5fa8",
 }
 HUMAN_COLOR = "#111111"
-SIGNIFICANCE_MARK = "***"
 
 
 def method_color(method: str) -> str:
@@ -65,61 +65,85 @@ def figure_to_png(fig: plt.Figure, dpi: int = 110) -> bytes:
 
 
 # ---------------------------------------------------------------------------------------------
-# Fig. 4: success rate and inverse MHD per method
+# Fig. 4: inverse MHD, success rate and target clearance per method
 # ---------------------------------------------------------------------------------------------
 
+#: Marks over a row whose per-trial difference to bc is significant: bc higher / bc lower.
+BC_HIGHER_MARK = "\u25b2"
+BC_LOWER_MARK = "\u25bc"
 
-def _bars(ax: Axes, rows: pd.DataFrame, value: str, err: str, marks: Mapping[str, bool],
-          title: str, ylabel: str, primary: Sequence[str]) -> None:
-    methods = list(rows["method"])
-    x = np.arange(len(methods), dtype=float)
-    extra_start = sum(1 for m in methods if m in primary)
-    x[extra_start:] += 0.6  # gap between the paper's methods and the extra rows
+
+def significance_mark(significant: bool, direction: int) -> str:
+    """The mark over another row's bar: which way bc differs, when the test is significant."""
+    if not significant or direction == 0:
+        return ""
+    return BC_HIGHER_MARK if direction > 0 else BC_LOWER_MARK
+
+
+def _bars(ax: Axes, rows: pd.DataFrame, value: str, err_low: np.ndarray, err_high: np.ndarray,
+          marks: Mapping[str, str], title: str, ylabel: str, primary: Sequence[str]) -> None:
+    names = list(rows["method"])
+    x = np.arange(len(names), dtype=float)
+    extra_start = sum(1 for m in names if m in primary)
+    x[extra_start:] += 0.6  # gap between the paper's methods and the other rows
     values = rows[value].to_numpy(dtype=float)
-    errors = np.nan_to_num(rows[err].to_numpy(dtype=float), nan=0.0)
     heights = np.nan_to_num(values, nan=0.0)
-    colors = [method_color(m) for m in methods]
+    errors = np.stack([np.nan_to_num(err_low, nan=0.0), np.nan_to_num(err_high, nan=0.0)])
+    colors = [HUMAN_COLOR if m == methods.HUMAN else method_color(m) for m in names]
     bars = ax.bar(x, heights, yerr=errors, color=colors, capsize=3, edgecolor="black",
                   linewidth=0.5, error_kw={"elinewidth": 0.8})
-    for bar, method in zip(bars, methods):
+    for bar, method in zip(bars, names):
         if method not in primary:
             bar.set_hatch("//")
             bar.set_alpha(0.75)
-    top = float(np.max(heights + errors)) if len(heights) else 1.0
+    top = float(np.max(heights + errors[1])) if len(heights) else 1.0
     top = top if top > 0 else 1.0
-    for xi, h, e, method, v in zip(x, heights, errors, methods, values):
+    for xi, h, e, method, v in zip(x, heights, errors[1], names, values):
         if math.isnan(v):
             ax.text(xi, top * 0.02, "n/a", ha="center", va="bottom", fontsize=7)
-        if marks.get(method, False):
-            ax.text(xi, h + e + top * 0.03, SIGNIFICANCE_MARK, ha="center", va="bottom",
-                    fontsize=10, fontweight="bold")
-    if extra_start < len(methods):
-        ax.axvline((x[extra_start - 1] + x[extra_start]) / 2 if extra_start else -0.5,
-                   color="#999999", linestyle="--", linewidth=0.8)
-    ax.set_xticks(x, [Mth.display_name(m) for m in methods], rotation=35, ha="right")
+        if marks.get(method):
+            ax.text(xi, h + e + top * 0.03, marks[method], ha="center", va="bottom", fontsize=9)
+    if 0 < extra_start < len(names):
+        ax.axvline((x[extra_start - 1] + x[extra_start]) / 2, color="#999999", linestyle="--",
+                   linewidth=0.8)
+    ax.set_xticks(x, [methods.display_name(m) for m in names], rotation=35, ha="right")
     ax.set_ylim(0, top * 1.2)
     ax.set_title(title)
     ax.set_ylabel(ylabel)
 
 
-def success_mhd_bars_svg(
+def fig4_svg(
     rows: pd.DataFrame,
-    marks: Mapping[tuple[str, str], bool],
+    marks: Mapping[tuple[str, str], str],
     title: str,
-    primary: Sequence[str] = (Mth.PROPOSED, *Mth.BASELINES),
+    primary: Sequence[str] = (methods.PROPOSED, *methods.BASELINES),
 ) -> str:
-    """Fig. 4 for one world: left the inverse MHD, right the success rate, bars per method
-    (``rows``: summary rows of one world, in display order) with standard-error bars and ***
-    over a baseline whose difference to ``bc`` is significant. ``marks[(metric, method)]``."""
+    """Fig. 4 for one world, one bar per row of ``rows`` (summary rows of one world, in display
+    order): the inverse MHD and the success rate with standard errors over trials (the
+    paper's panels), and the median target clearance with its interquartile range; the held-out
+    humans' bars (black) are the reference. ``marks[(metric, method)]`` is the mark drawn over
+    that row's bar (:func:`significance_mark`)."""
+    without_human = rows[rows["method"] != methods.HUMAN]
+    panels = (
+        (rows, "inv_mhd_mean", "inv_mhd", "Trajectory similarity to human demos",
+         "Hausdorff distance$^{-1}$ [1/m]"),
+        (without_human, "success_rate", "success", "Successful navigation rate", "success rate"),
+        (rows, "target_clearance_median_m", "target_clearance", "Berth: target clearance",
+         "median closest approach [m]"),
+    )
     with plt.rc_context(_rc()):
-        fig, axes = plt.subplots(1, 2, figsize=(9.0, 3.4))
-        _bars(axes[0], rows, "inv_mhd_mean", "inv_mhd_se",
-              {m: v for (metric, m), v in marks.items() if metric == "inv_mhd"},
-              "Trajectory similarity to human demos", "Hausdorff distance$^{-1}$ [1/m]",
-              primary)
-        _bars(axes[1], rows, "success_rate", "success_se",
-              {m: v for (metric, m), v in marks.items() if metric == "success"},
-              "Successful navigation rate", "success rate", primary)
+        fig, axes = plt.subplots(1, 3, figsize=(12.5, 3.5))
+        for ax, (data, value, metric, panel_title, ylabel) in zip(axes, panels):
+            if metric == "target_clearance":
+                mid = data[value].to_numpy(dtype=float)
+                low = mid - data["target_clearance_q25_m"].to_numpy(dtype=float)
+                high = data["target_clearance_q75_m"].to_numpy(dtype=float) - mid
+            else:
+                err = "inv_mhd_se" if metric == "inv_mhd" else "success_se"
+                low = high = data[err].to_numpy(dtype=float)
+            _bars(ax, data, value, low, high,
+                  {m: v for (k, m), v in marks.items() if k == metric}, panel_title, ylabel,
+                  primary)
         axes[1].set_ylim(0, 1.15)
         fig.suptitle(title, fontsize=10)
         fig.tight_layout()
@@ -210,7 +234,7 @@ def world_map_png(
                 ax.plot(traj[:, 0], traj[:, 1], color=method_color(method),
                         linewidth=1.2 if success else 0.7, alpha=0.9 if success else 0.5,
                         linestyle="-" if success else ":",
-                        label=Mth.display_name(method) if i == 0 else None)
+                        label=methods.display_name(method) if i == 0 else None)
         for task_id, task in world.tasks_of_kind("eval").items():
             ax.plot(*task.start_xy_m, marker="o", color="black", markersize=5)
             ax.plot(*task.goal_xy_m, marker="*", color="#d62728", markersize=9)

@@ -58,6 +58,24 @@ def distance_to_obstacle_m(points_xy: np.ndarray, obstacle: Obstacle) -> np.ndar
     return np.hypot(ex, ey)
 
 
+def closest_points_on_obstacle_m(points_xy: np.ndarray, obstacle: Obstacle) -> np.ndarray:
+    """The nearest point (N, 2) of an obstacle's footprint to each point (N, 2); a point inside
+    the footprint is its own nearest point."""
+    pts = np.atleast_2d(np.asarray(points_xy, dtype=np.float64))
+    centre = np.asarray(obstacle.center_xy_m, dtype=np.float64)
+    d = pts - centre
+    if obstacle.shape == "cylinder":
+        assert obstacle.radius_m is not None
+        norm = np.hypot(d[:, 0], d[:, 1])
+        scale = np.where(norm > obstacle.radius_m, obstacle.radius_m / np.maximum(norm, 1e-12), 1.0)
+        return centre + d * scale[:, None]
+    hx, hy = obstacle.half_extents_xy_m()
+    c, s = math.cos(obstacle.yaw_rad), math.sin(obstacle.yaw_rad)
+    lx = np.clip(d[:, 0] * c + d[:, 1] * s, -hx, hx)
+    ly = np.clip(-d[:, 0] * s + d[:, 1] * c, -hy, hy)
+    return centre + np.stack([lx * c - ly * s, lx * s + ly * c], axis=1)
+
+
 def distance_to_obstacles_m(points_xy: np.ndarray, obstacles: tuple[Obstacle, ...]) -> np.ndarray:
     """Distance (N,) from each point to the nearest obstacle footprint (inf if none)."""
     pts = np.atleast_2d(np.asarray(points_xy, dtype=np.float64))
@@ -100,6 +118,26 @@ def closest_points_xy(a: Obstacle, b: Obstacle, step_m: float = 0.02) -> tuple[f
 def gap_between_m(a: Obstacle, b: Obstacle, step_m: float = 0.02) -> float:
     """Approximate footprint-to-footprint gap [m] (0 when touching or overlapping)."""
     return closest_points_xy(a, b, step_m)[0]
+
+
+def obstacle_groups(obstacles: tuple[Obstacle, ...], gap_m: float) -> list[tuple[Obstacle, ...]]:
+    """``obstacles`` grouped so that two of them less than ``gap_m`` apart (footprint to
+    footprint) share a group, e.g. a pile of touching crates; groups and members in input order."""
+    parent = list(range(len(obstacles)))
+
+    def root(i: int) -> int:
+        while parent[i] != i:
+            i = parent[i]
+        return i
+
+    for i in range(len(obstacles)):
+        for j in range(i + 1, len(obstacles)):
+            if gap_between_m(obstacles[i], obstacles[j]) < gap_m:
+                parent[root(j)] = root(i)
+    groups: dict[int, list[Obstacle]] = {}
+    for i, obstacle in enumerate(obstacles):
+        groups.setdefault(root(i), []).append(obstacle)
+    return [tuple(members) for members in groups.values()]
 
 
 @dataclass(frozen=True)

@@ -50,8 +50,10 @@ obstacles:
   - {name: crate_d1, label: crate_red, center_xy_m: [49.4, 15.5], size_xy_m: [1.2, 1.2], height_m: 1.2}
   - {name: crate_d2, label: crate_red, center_xy_m: [50.6, 15.5], size_xy_m: [1.2, 1.2], height_m: 1.2}
 tasks:
-  human_1: {kind: human, start_xy_m: [13.5, 15.5], start_yaw_rad: 0.0, goal_xy_m: [26.5, 15.5]}
-  human_2: {kind: human, start_xy_m: [33.5, 13.0], start_yaw_rad: 0.0, goal_xy_m: [46.5, 17.5]}
+  # human_1 and human_2 pass an orange (target) crate cluster and then a red one of the same
+  # size, both at the ordinary route's clearance, so the label explains the berth.
+  human_1: {kind: human, start_xy_m: [13.5, 15.5], start_yaw_rad: 0.0, goal_xy_m: [35.0, 15.5]}
+  human_2: {kind: human, start_xy_m: [33.5, 13.0], start_yaw_rad: 0.0, goal_xy_m: [55.0, 15.5]}
   human_3: {kind: human, start_xy_m: [20.0, 11.0], start_yaw_rad: 1.5708, goal_xy_m: [20.0, 19.8]}
   eval_1: {kind: eval, start_xy_m: [5.0, 16.5], start_yaw_rad: 0.0, goal_xy_m: [15.5, 14.0]}
   eval_2: {kind: eval, start_xy_m: [36.0, 20.0], start_yaw_rad: -0.8, goal_xy_m: [44.5, 11.0]}
