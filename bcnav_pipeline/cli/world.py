@@ -1,6 +1,7 @@
 """``bcnav world``: list the available worlds and draw one as a top-down map (PNG).
 
-Exit codes: 0 ok, 2 bad input (unknown world, malformed world file, unreadable dataset).
+Exit codes: 0 ok, 2 bad input (unknown world, malformed or senseless world file, unreadable
+dataset).
 """
 
 from __future__ import annotations
@@ -29,12 +30,18 @@ DpiOption = typer.Option(150, "--dpi", min=30, help="Resolution of the PNG.")
 @app.command("list")
 @handle_errors
 def list_cmd() -> None:
-    """List the worlds (built-in and BCNAV_WORLDS_PATH) with size, targets and tasks."""
-    from bcnav_pipeline.worlds import load_world
+    """List the worlds (built-in and BCNAV_WORLDS_PATH) with size, targets and tasks; a world
+    that fails validation gets an error line instead (exit 2)."""
+    from bcnav_pipeline.worlds import WorldFileError, load_world
     from bcnav_pipeline.worlds.loader import world_files
 
+    broken = []
     for name, path in sorted(world_files().items()):
-        world = load_world(name)
+        try:
+            world = load_world(name)
+        except WorldFileError as exc:
+            broken.append(str(exc))
+            continue
         width, depth = world.size_xy_m
         human = len(world.tasks_of_kind("human"))
         evals = len(world.tasks_of_kind("eval"))
@@ -43,6 +50,10 @@ def list_cmd() -> None:
             f"targets: {', '.join(world.target_labels)}  tasks: {human} human, {evals} eval  "
             f"({path})"
         )
+    for message in broken:
+        typer.echo(f"error: {message}", err=True)
+    if broken:
+        raise typer.Exit(EXIT_BAD_INPUT)
 
 
 def dataset_trajectories(dataset: Path, world_name: str, limit: int) -> dict[str, list[np.ndarray]]:

@@ -17,7 +17,8 @@ class WorldFileError(ValueError):
 
 
 class _Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
+    # NaN and inf are rejected in every number of a world file.
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
 
 
 class Obstacle(_Strict):
@@ -95,10 +96,16 @@ class World(_Strict):
 
     @model_validator(mode="after")
     def _consistent(self) -> "World":
-        names = [o.name for o in self.obstacles]
-        duplicates = sorted({n for n in names if names.count(n) > 1})
-        if duplicates:
-            raise ValueError(f"duplicate obstacle names: {duplicates}")
+        if min(self.size_xy_m) <= 0:
+            raise ValueError(f"size_xy_m {self.size_xy_m} must be positive on both axes")
+        first_index: dict[str, int] = {}
+        for index, obstacle in enumerate(self.obstacles):
+            if obstacle.name in first_index:
+                raise ValueError(
+                    f"obstacle {obstacle.name!r}: duplicate name (obstacles.{first_index[obstacle.name]}"
+                    f" and obstacles.{index})"
+                )
+            first_index[obstacle.name] = index
         labels = {o.label for o in self.obstacles}
         missing = [t for t in self.target_labels if t not in labels]
         if missing:
@@ -107,7 +114,10 @@ class World(_Strict):
         for task_id, task in self.tasks.items():
             for what, (x, y) in (("start_xy_m", task.start_xy_m), ("goal_xy_m", task.goal_xy_m)):
                 if not (0.0 <= x <= width and 0.0 <= y <= depth):
-                    raise ValueError(f"tasks.{task_id}.{what} {x, y} lies outside the world")
+                    raise ValueError(
+                        f"task {task_id!r}: {what} {x, y} lies outside the world "
+                        f"(0..{width:g} x 0..{depth:g} m)"
+                    )
         return self
 
     def target_obstacles(self) -> tuple[Obstacle, ...]:
