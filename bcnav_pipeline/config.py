@@ -480,7 +480,7 @@ def load_params(
         for sub in _flatten(value, key):
             origin[sub] = f"-S {text}"
     try:
-        return Params.model_validate(merged)
+        params = Params.model_validate(merged)
     except ValidationError as exc:
         messages = []
         for error in exc.errors():
@@ -491,6 +491,28 @@ def load_params(
             else:
                 messages.append(f"{source}: key {key!r}: {error['msg']}")
         raise ParamsError("; ".join(messages)) from None
+    _check_suite_worlds(params, origin, files)
+    return params
+
+
+def _check_suite_worlds(
+    params: Params, origin: dict[str, str], files: list[Path] | tuple[Path, ...]
+) -> None:
+    """Every suite's worlds exist (built-in or on BCNAV_WORLDS_PATH) and load, validated for
+    the configured robot, so a bad world stops the run before any stage starts."""
+    from bcnav_pipeline.worlds.loader import load_world  # numpy: not for every `import config`
+    from bcnav_pipeline.worlds.model import WorldFileError
+
+    messages = []
+    for suite_name, suite in params.suites.items():
+        for field in ("train_world", "test_world"):
+            key = f"suites.{suite_name}.{field}"
+            try:
+                load_world(getattr(suite, field), robot=params.sim.robot)
+            except WorldFileError as exc:
+                messages.append(f"{_origin_of(key, origin, files)}: key {key!r}: {exc}")
+    if messages:
+        raise ParamsError("; ".join(dict.fromkeys(messages)))
 
 
 def _origin_of(key: str, origin: dict[str, str], files: list[Path] | tuple[Path, ...]) -> str:
