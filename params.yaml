@@ -111,6 +111,8 @@ train:
   - bc_human_only
   seeds:
   - 0
+  - 1
+  - 2
   pretrain:
     epochs: 90
     batch_size: 9

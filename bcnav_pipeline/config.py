@@ -12,7 +12,7 @@ from pathlib import Path
 from typing import Any, Literal
 
 import yaml
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 
 class ParamsError(ValueError):
@@ -324,7 +324,11 @@ class TrainParams(_Section):
         default_factory=lambda: ["bc", "bojarski", "pfeiffer", "bc_human_only"],
         description="Methods to train.",
     )
-    seeds: list[int] = Field(default_factory=lambda: [0], description="Training seeds.")
+    seeds: list[int] = Field(
+        default_factory=lambda: [0, 1, 2],
+        description="Training seeds: every trained method is trained and evaluated once per "
+        "seed, and claims rest on the spread between them (three by default).",
+    )
     pretrain: TrainPhaseParams = Field(
         default_factory=lambda: TrainPhaseParams(epochs=90), description="Pretraining on planner data (paper: 90 epochs)."
     )
@@ -338,6 +342,15 @@ class TrainParams(_Section):
     checkpoint_every_epochs: int = Field(
         10, ge=1, description="Save a resumable checkpoint every this many epochs (and the last)."
     )
+
+    @field_validator("seeds")
+    @classmethod
+    def _distinct_seeds(cls, seeds: list[int]) -> list[int]:
+        if not seeds:
+            raise ValueError("at least one training seed is required")
+        if len(set(seeds)) != len(seeds) or min(seeds) < 0:
+            raise ValueError(f"seeds must be distinct and non-negative, got {seeds}")
+        return seeds
 
 
 class EvaluateParams(_Section):

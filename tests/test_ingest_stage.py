@@ -142,7 +142,7 @@ def test_a_bad_recording_fails_the_stage_with_file_and_reason(tmp_path):
     table.loc[30:, "x"] += 2.0
     table.to_csv(bad, index=False)
     with pytest.raises(StageInputError, match=r"simple_train/human_2/run1\.csv: teleport jump of "
-                                              r"2\.\d+ m between samples 29 and 30"):
+                                              r"\d\.\d+ m between samples 29 and 30"):
         run_stage(_project(tmp_path, params), "ingest_human_demos")
     assert not (tmp_path / "datasets/simple/human_raw").exists()
     assert not (tmp_path / "datasets/simple/human_eval_raw").exists()

@@ -10,6 +10,14 @@ Architecture choices the paper leaves open, and what we chose:
   dense layer at ~42k weights for a few thousand training samples.
 * ReLU after each convolution (the paper names no activation; Keras' usual choice).
 * The temporal stack (m=2) enters the convolution as input channels.
+
+The paper's text allows two readings this config exposes: "a single channel convolution across
+their respective spatial dimensions" per feature (``joint_channels=False``, a lidar and a
+semantic branch) or one convolution over both, and "64 hidden units in the convolutional and
+dense layers" with or without a dense hidden layer (``hidden_units``). With separate branches
+and a linear output layer, nothing can combine "a target is seen in segment i" with "the
+obstacle in segment i is near" before the output, which the berth depends on; a joint
+convolution can (each unit sees both in its window).
 """
 
 from __future__ import annotations
@@ -45,6 +53,13 @@ class BCConfig(PolicyConfig):
     """Max-pool window and stride in segments; must divide ``num_segments``."""
     dropout: float = 0.5
     """Dropout probability after pooling (paper: 0.5), in [0, 1)."""
+    joint_channels: bool = False
+    """One convolution over the lidar and the semantic channels together (``conv_units``
+    units, each seeing both in a segment) instead of one branch per feature; see the module
+    docstring."""
+    hidden_units: int = 0
+    """Units of a dense ReLU layer between the features and the output layer (0: none, the
+    output layer reads the features directly)."""
 
     def __post_init__(self) -> None:
         if self.kernel_size < 1 or self.kernel_size % 2 == 0:
@@ -53,6 +68,8 @@ class BCConfig(PolicyConfig):
             raise ValueError(f"pool_size {self.pool_size} must divide num_segments {self.num_segments}")
         if not 0.0 <= self.dropout < 1.0:
             raise ValueError(f"dropout must be in [0, 1), got {self.dropout}")
+        if self.hidden_units < 0:
+            raise ValueError(f"hidden_units must be >= 0, got {self.hidden_units}")
 
     @classmethod
     def from_params(cls, params: Params) -> BCConfig:

@@ -107,7 +107,7 @@ def _push_and_choose(f_l: np.ndarray, f_c: np.ndarray, f_B: np.ndarray, f_D: np.
 def supports(model: BCModel) -> bool:
     """True when numba is installed (the kernel is compiled; in plain Python it would be far
     slower than torch)."""
-    return AVAILABLE
+    return AVAILABLE and not model.config.joint_channels and model.hidden is None
 
 
 class BCEvalKernel:

@@ -270,4 +270,5 @@ class BCHandStep:
 
 def supports(model: BCModel) -> bool:
     """Whether :class:`BCHandStep` covers ``model``: numba present, max-pool of 2, float32."""
-    return AVAILABLE and model.config.pool_size == POOL and model.head.weight.dtype == torch.float32
+    return (AVAILABLE and model.config.pool_size == POOL and not model.config.joint_channels
+            and model.hidden is None and model.head.weight.dtype == torch.float32)

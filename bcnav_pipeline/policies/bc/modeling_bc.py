@@ -22,7 +22,9 @@ class BCModel(nn.Module):
     MaxPool -> Dropout -> Flatten) run as *one* grouped convolution with ``groups=2``: output
     channels 0..63 are the lidar branch (they see only the lidar channels), 64..127 the semantic
     branch. This is exactly two separate branches (same weights, same outputs, the flattened
-    lidar features first), computed with half the kernel calls.
+    lidar features first), computed with half the kernel calls. With
+    ``config.joint_channels`` the convolution is one branch over all 2m channels; with
+    ``config.hidden_units`` a dense ReLU layer precedes the output layer.
     """
 
     def __init__(self, config: BCConfig) -> None:
@@ -30,23 +32,30 @@ class BCModel(nn.Module):
         self.config = config
         self.conv = nn.Conv1d(
             2 * config.stack_size,
-            2 * config.conv_units,
+            self.conv_channels(config),
             config.kernel_size,
             padding=config.kernel_size // 2,
             padding_mode="circular",
-            groups=2,
+            groups=1 if config.joint_channels else 2,
         )
         self.relu = nn.ReLU()
         self.pool = FastMaxPool1d(config.pool_size)
         self.dropout = FastDropout(config.dropout)
         self.flatten = nn.Flatten()
-        self.head = nn.Linear(self.feature_size(config), config.num_classes)
+        width = self.feature_size(config)
+        self.hidden = nn.Linear(width, config.hidden_units) if config.hidden_units else None
+        self.head = nn.Linear(config.hidden_units or width, config.num_classes)
 
     @staticmethod
-    def feature_size(config: BCConfig) -> int:
-        """Width of the concatenated vector that enters the dense layer."""
-        conv = config.conv_units * (config.num_segments // config.pool_size)
-        return 2 * conv + config.stack_size * config.bearing_bins + config.stack_size
+    def conv_channels(config: BCConfig) -> int:
+        """Output channels of the convolution: one branch of ``conv_units``, or two."""
+        return config.conv_units if config.joint_channels else 2 * config.conv_units
+
+    @classmethod
+    def feature_size(cls, config: BCConfig) -> int:
+        """Width of the concatenated vector that enters the dense layer(s)."""
+        conv = cls.conv_channels(config) * (config.num_segments // config.pool_size)
+        return conv + config.stack_size * config.bearing_bins + config.stack_size
 
     def branches(self, lidar: torch.Tensor, semantic: torch.Tensor) -> torch.Tensor:
         """Both conv branches: ``(B, 2 * conv_units * num_segments / pool_size)``."""
@@ -61,6 +70,8 @@ class BCModel(nn.Module):
         distance: torch.Tensor,
     ) -> torch.Tensor:
         features = torch.cat((self.branches(lidar, semantic), bearing.flatten(1), distance.flatten(1)), dim=1)
+        if self.hidden is not None:
+            features = self.relu(self.hidden(features))
         return self.head(features)
 
     def hand_step(self) -> hand_step_bc.BCHandStep | None:
