@@ -3,14 +3,54 @@ stages:
   generate_planner_demos:
     cmd: bcnav stage run generate_planner_demos --force
     deps:
-    - bcnav_pipeline/stages/generate_planner_demos.py
-    - bcnav_pipeline/sim
-    - bcnav_pipeline/nav
-    - bcnav_pipeline/demos/planner.py
+    - bcnav_pipeline/__init__.py
     - bcnav_pipeline/actions.py
+    - bcnav_pipeline/config.py
+    - bcnav_pipeline/constants.py
+    - bcnav_pipeline/data/__init__.py
+    - bcnav_pipeline/data/batched_writer.py
+    - bcnav_pipeline/data/episode.py
+    - bcnav_pipeline/data/fast_stats.py
+    - bcnav_pipeline/data/features.py
+    - bcnav_pipeline/data/hashing.py
+    - bcnav_pipeline/data/layout.py
+    - bcnav_pipeline/data/provenance.py
+    - bcnav_pipeline/data/reader.py
+    - bcnav_pipeline/data/stats.py
+    - bcnav_pipeline/data/validate.py
+    - bcnav_pipeline/data/writer.py
+    - bcnav_pipeline/demos/__init__.py
+    - bcnav_pipeline/demos/planner.py
     - bcnav_pipeline/features.py
-    - bcnav_pipeline/worlds
-    - bcnav_pipeline/data
+    - bcnav_pipeline/nav/__init__.py
+    - bcnav_pipeline/nav/costmap.py
+    - bcnav_pipeline/nav/dwa_kernel.py
+    - bcnav_pipeline/nav/footprint.py
+    - bcnav_pipeline/nav/global_planner.py
+    - bcnav_pipeline/nav/grid_dijkstra.py
+    - bcnav_pipeline/nav/local_planner.py
+    - bcnav_pipeline/nav/sampling.py
+    - bcnav_pipeline/nav/stack.py
+    - bcnav_pipeline/numba_compat.py
+    - bcnav_pipeline/sim/__init__.py
+    - bcnav_pipeline/sim/kinematic.py
+    - bcnav_pipeline/sim/robot.py
+    - bcnav_pipeline/sim/scene.py
+    - bcnav_pipeline/sim/sensors.py
+    - bcnav_pipeline/sim/simulation.py
+    - bcnav_pipeline/stages/generate_planner_demos.py
+    - bcnav_pipeline/transforms/__init__.py
+    - bcnav_pipeline/transforms/augment.py
+    - bcnav_pipeline/transforms/episodes.py
+    - bcnav_pipeline/transforms/segment.py
+    - bcnav_pipeline/worlds/__init__.py
+    - bcnav_pipeline/worlds/builtin/simple_test.yaml
+    - bcnav_pipeline/worlds/builtin/simple_train.yaml
+    - bcnav_pipeline/worlds/builtin/urban_test.yaml
+    - bcnav_pipeline/worlds/builtin/urban_train.yaml
+    - bcnav_pipeline/worlds/geometry.py
+    - bcnav_pipeline/worlds/loader.py
+    - bcnav_pipeline/worlds/model.py
     params:
     - suites
     - sim
@@ -25,23 +65,62 @@ stages:
   ingest_human_demos:
     cmd: bcnav stage run ingest_human_demos --force
     deps:
-    - bcnav_pipeline/stages/ingest_human_demos.py
-    - bcnav_pipeline/demos/recording.py
-    - bcnav_pipeline/demos/validate.py
-    - bcnav_pipeline/demos/resample.py
-    - bcnav_pipeline/demos/pose_log.py
-    - bcnav_pipeline/demos/rosbag_log.py
-    - bcnav_pipeline/demos/layout.py
-    - bcnav_pipeline/demos/scripted.py
+    - bcnav_pipeline/__init__.py
+    - bcnav_pipeline/actions.py
+    - bcnav_pipeline/config.py
+    - bcnav_pipeline/constants.py
+    - bcnav_pipeline/data/__init__.py
+    - bcnav_pipeline/data/batched_writer.py
+    - bcnav_pipeline/data/episode.py
+    - bcnav_pipeline/data/fast_stats.py
+    - bcnav_pipeline/data/features.py
+    - bcnav_pipeline/data/hashing.py
+    - bcnav_pipeline/data/layout.py
+    - bcnav_pipeline/data/provenance.py
+    - bcnav_pipeline/data/reader.py
+    - bcnav_pipeline/data/stats.py
+    - bcnav_pipeline/data/validate.py
+    - bcnav_pipeline/data/writer.py
+    - bcnav_pipeline/demos/__init__.py
     - bcnav_pipeline/demos/ingest.py
     - bcnav_pipeline/demos/jobs.py
+    - bcnav_pipeline/demos/layout.py
+    - bcnav_pipeline/demos/pose_log.py
+    - bcnav_pipeline/demos/recording.py
+    - bcnav_pipeline/demos/resample.py
+    - bcnav_pipeline/demos/rosbag_log.py
+    - bcnav_pipeline/demos/scripted.py
     - bcnav_pipeline/demos/suite.py
-    - bcnav_pipeline/sim
-    - bcnav_pipeline/nav
-    - bcnav_pipeline/worlds
+    - bcnav_pipeline/demos/validate.py
     - bcnav_pipeline/features.py
-    - bcnav_pipeline/data
+    - bcnav_pipeline/nav/__init__.py
+    - bcnav_pipeline/nav/costmap.py
+    - bcnav_pipeline/nav/dwa_kernel.py
+    - bcnav_pipeline/nav/footprint.py
+    - bcnav_pipeline/nav/global_planner.py
+    - bcnav_pipeline/nav/grid_dijkstra.py
+    - bcnav_pipeline/nav/local_planner.py
+    - bcnav_pipeline/nav/sampling.py
+    - bcnav_pipeline/nav/stack.py
+    - bcnav_pipeline/numba_compat.py
+    - bcnav_pipeline/sim/__init__.py
+    - bcnav_pipeline/sim/kinematic.py
+    - bcnav_pipeline/sim/robot.py
+    - bcnav_pipeline/sim/scene.py
+    - bcnav_pipeline/sim/sensors.py
+    - bcnav_pipeline/sim/simulation.py
+    - bcnav_pipeline/stages/ingest_human_demos.py
+    - bcnav_pipeline/transforms/__init__.py
+    - bcnav_pipeline/transforms/augment.py
     - bcnav_pipeline/transforms/segment.py
+    - bcnav_pipeline/worlds/__init__.py
+    - bcnav_pipeline/worlds/builtin/simple_test.yaml
+    - bcnav_pipeline/worlds/builtin/simple_train.yaml
+    - bcnav_pipeline/worlds/builtin/urban_test.yaml
+    - bcnav_pipeline/worlds/builtin/urban_train.yaml
+    - bcnav_pipeline/worlds/geometry.py
+    - bcnav_pipeline/worlds/loader.py
+    - bcnav_pipeline/worlds/model.py
     params:
     - suites
     - sim
@@ -62,10 +141,28 @@ stages:
     - datasets/simple/human_raw
     - datasets/urban/planner_raw
     - datasets/urban/human_raw
-    - bcnav_pipeline/stages/segment.py
-    - bcnav_pipeline/transforms
+    - bcnav_pipeline/__init__.py
     - bcnav_pipeline/actions.py
-    - bcnav_pipeline/data
+    - bcnav_pipeline/config.py
+    - bcnav_pipeline/constants.py
+    - bcnav_pipeline/data/__init__.py
+    - bcnav_pipeline/data/batched_writer.py
+    - bcnav_pipeline/data/episode.py
+    - bcnav_pipeline/data/fast_stats.py
+    - bcnav_pipeline/data/features.py
+    - bcnav_pipeline/data/hashing.py
+    - bcnav_pipeline/data/layout.py
+    - bcnav_pipeline/data/provenance.py
+    - bcnav_pipeline/data/reader.py
+    - bcnav_pipeline/data/stats.py
+    - bcnav_pipeline/data/validate.py
+    - bcnav_pipeline/data/writer.py
+    - bcnav_pipeline/features.py
+    - bcnav_pipeline/stages/segment.py
+    - bcnav_pipeline/transforms/__init__.py
+    - bcnav_pipeline/transforms/augment.py
+    - bcnav_pipeline/transforms/episodes.py
+    - bcnav_pipeline/transforms/segment.py
     params:
     - suites
     - segment
@@ -83,11 +180,29 @@ stages:
     - datasets/simple/human_segments
     - datasets/urban/planner_segments
     - datasets/urban/human_segments
-    - bcnav_pipeline/stages/augment.py
-    - bcnav_pipeline/transforms
+    - bcnav_pipeline/__init__.py
     - bcnav_pipeline/actions.py
+    - bcnav_pipeline/config.py
+    - bcnav_pipeline/constants.py
+    - bcnav_pipeline/data/__init__.py
+    - bcnav_pipeline/data/batched_writer.py
+    - bcnav_pipeline/data/episode.py
+    - bcnav_pipeline/data/fast_stats.py
+    - bcnav_pipeline/data/features.py
+    - bcnav_pipeline/data/hashing.py
+    - bcnav_pipeline/data/layout.py
+    - bcnav_pipeline/data/provenance.py
+    - bcnav_pipeline/data/reader.py
+    - bcnav_pipeline/data/stats.py
+    - bcnav_pipeline/data/validate.py
+    - bcnav_pipeline/data/writer.py
     - bcnav_pipeline/features.py
-    - bcnav_pipeline/data
+    - bcnav_pipeline/stages/augment.py
+    - bcnav_pipeline/stages/segment.py
+    - bcnav_pipeline/transforms/__init__.py
+    - bcnav_pipeline/transforms/augment.py
+    - bcnav_pipeline/transforms/episodes.py
+    - bcnav_pipeline/transforms/segment.py
     params:
     - suites
     - augment
@@ -106,9 +221,58 @@ stages:
     - datasets/simple/planner_raw
     - datasets/urban/planner_train
     - datasets/urban/planner_raw
+    - bcnav_pipeline/__init__.py
+    - bcnav_pipeline/config.py
+    - bcnav_pipeline/constants.py
+    - bcnav_pipeline/data/__init__.py
+    - bcnav_pipeline/data/batched_writer.py
+    - bcnav_pipeline/data/episode.py
+    - bcnav_pipeline/data/fast_stats.py
+    - bcnav_pipeline/data/features.py
+    - bcnav_pipeline/data/hashing.py
+    - bcnav_pipeline/data/layout.py
+    - bcnav_pipeline/data/provenance.py
+    - bcnav_pipeline/data/reader.py
+    - bcnav_pipeline/data/stats.py
+    - bcnav_pipeline/data/validate.py
+    - bcnav_pipeline/data/writer.py
+    - bcnav_pipeline/features.py
+    - bcnav_pipeline/numba_compat.py
+    - bcnav_pipeline/policies/__init__.py
+    - bcnav_pipeline/policies/bc/__init__.py
+    - bcnav_pipeline/policies/bc/configuration_bc.py
+    - bcnav_pipeline/policies/bc/eval_kernel_bc.py
+    - bcnav_pipeline/policies/bc/hand_step_bc.py
+    - bcnav_pipeline/policies/bc/modeling_bc.py
+    - bcnav_pipeline/policies/bc/processor_bc.py
+    - bcnav_pipeline/policies/bojarski/__init__.py
+    - bcnav_pipeline/policies/bojarski/configuration_bojarski.py
+    - bcnav_pipeline/policies/bojarski/hand_step_bojarski.py
+    - bcnav_pipeline/policies/bojarski/modeling_bojarski.py
+    - bcnav_pipeline/policies/bojarski/processor_bojarski.py
+    - bcnav_pipeline/policies/config_base.py
+    - bcnav_pipeline/policies/control_actions.py
+    - bcnav_pipeline/policies/eval_graph.py
+    - bcnav_pipeline/policies/hand_step.py
+    - bcnav_pipeline/policies/layers.py
+    - bcnav_pipeline/policies/pfeiffer/__init__.py
+    - bcnav_pipeline/policies/pfeiffer/configuration_pfeiffer.py
+    - bcnav_pipeline/policies/pfeiffer/hand_step_pfeiffer.py
+    - bcnav_pipeline/policies/pfeiffer/modeling_pfeiffer.py
+    - bcnav_pipeline/policies/pfeiffer/processor_pfeiffer.py
+    - bcnav_pipeline/policies/policy.py
+    - bcnav_pipeline/policies/processor_base.py
+    - bcnav_pipeline/policies/registry.py
     - bcnav_pipeline/stages/pretrain.py
-    - bcnav_pipeline/policies
-    - bcnav_pipeline/training
+    - bcnav_pipeline/training/__init__.py
+    - bcnav_pipeline/training/checkpoint.py
+    - bcnav_pipeline/training/data.py
+    - bcnav_pipeline/training/jobs.py
+    - bcnav_pipeline/training/layout.py
+    - bcnav_pipeline/training/loop.py
+    - bcnav_pipeline/training/phases.py
+    - bcnav_pipeline/training/runner.py
+    - bcnav_pipeline/training/stage_run.py
     params:
     - suites
     - train.methods
@@ -139,9 +303,58 @@ stages:
     - datasets/urban/human_raw
     - stages/pretrain/urban/bojarski/seed-0
     - stages/pretrain/urban/pfeiffer/seed-0
+    - bcnav_pipeline/__init__.py
+    - bcnav_pipeline/config.py
+    - bcnav_pipeline/constants.py
+    - bcnav_pipeline/data/__init__.py
+    - bcnav_pipeline/data/batched_writer.py
+    - bcnav_pipeline/data/episode.py
+    - bcnav_pipeline/data/fast_stats.py
+    - bcnav_pipeline/data/features.py
+    - bcnav_pipeline/data/hashing.py
+    - bcnav_pipeline/data/layout.py
+    - bcnav_pipeline/data/provenance.py
+    - bcnav_pipeline/data/reader.py
+    - bcnav_pipeline/data/stats.py
+    - bcnav_pipeline/data/validate.py
+    - bcnav_pipeline/data/writer.py
+    - bcnav_pipeline/features.py
+    - bcnav_pipeline/numba_compat.py
+    - bcnav_pipeline/policies/__init__.py
+    - bcnav_pipeline/policies/bc/__init__.py
+    - bcnav_pipeline/policies/bc/configuration_bc.py
+    - bcnav_pipeline/policies/bc/eval_kernel_bc.py
+    - bcnav_pipeline/policies/bc/hand_step_bc.py
+    - bcnav_pipeline/policies/bc/modeling_bc.py
+    - bcnav_pipeline/policies/bc/processor_bc.py
+    - bcnav_pipeline/policies/bojarski/__init__.py
+    - bcnav_pipeline/policies/bojarski/configuration_bojarski.py
+    - bcnav_pipeline/policies/bojarski/hand_step_bojarski.py
+    - bcnav_pipeline/policies/bojarski/modeling_bojarski.py
+    - bcnav_pipeline/policies/bojarski/processor_bojarski.py
+    - bcnav_pipeline/policies/config_base.py
+    - bcnav_pipeline/policies/control_actions.py
+    - bcnav_pipeline/policies/eval_graph.py
+    - bcnav_pipeline/policies/hand_step.py
+    - bcnav_pipeline/policies/layers.py
+    - bcnav_pipeline/policies/pfeiffer/__init__.py
+    - bcnav_pipeline/policies/pfeiffer/configuration_pfeiffer.py
+    - bcnav_pipeline/policies/pfeiffer/hand_step_pfeiffer.py
+    - bcnav_pipeline/policies/pfeiffer/modeling_pfeiffer.py
+    - bcnav_pipeline/policies/pfeiffer/processor_pfeiffer.py
+    - bcnav_pipeline/policies/policy.py
+    - bcnav_pipeline/policies/processor_base.py
+    - bcnav_pipeline/policies/registry.py
     - bcnav_pipeline/stages/finetune.py
-    - bcnav_pipeline/policies
-    - bcnav_pipeline/training
+    - bcnav_pipeline/training/__init__.py
+    - bcnav_pipeline/training/checkpoint.py
+    - bcnav_pipeline/training/data.py
+    - bcnav_pipeline/training/jobs.py
+    - bcnav_pipeline/training/layout.py
+    - bcnav_pipeline/training/loop.py
+    - bcnav_pipeline/training/phases.py
+    - bcnav_pipeline/training/runner.py
+    - bcnav_pipeline/training/stage_run.py
     params:
     - suites
     - train.methods
@@ -176,15 +389,96 @@ stages:
     - stages/finetune/urban/pfeiffer/seed-0
     - stages/pretrain/urban/bc/seed-0
     - stages/finetune/urban/bc_human_only/seed-0
-    - bcnav_pipeline/stages/evaluate.py
-    - bcnav_pipeline/evaluation
-    - bcnav_pipeline/sim
-    - bcnav_pipeline/nav
-    - bcnav_pipeline/policies
-    - bcnav_pipeline/features.py
+    - bcnav_pipeline/__init__.py
     - bcnav_pipeline/actions.py
-    - bcnav_pipeline/worlds
+    - bcnav_pipeline/config.py
+    - bcnav_pipeline/constants.py
+    - bcnav_pipeline/data/__init__.py
+    - bcnav_pipeline/data/batched_writer.py
+    - bcnav_pipeline/data/episode.py
+    - bcnav_pipeline/data/fast_stats.py
+    - bcnav_pipeline/data/features.py
+    - bcnav_pipeline/data/hashing.py
+    - bcnav_pipeline/data/layout.py
+    - bcnav_pipeline/data/provenance.py
+    - bcnav_pipeline/data/reader.py
+    - bcnav_pipeline/data/stats.py
+    - bcnav_pipeline/data/validate.py
+    - bcnav_pipeline/data/writer.py
+    - bcnav_pipeline/demos/__init__.py
     - bcnav_pipeline/demos/planner.py
+    - bcnav_pipeline/evaluation/__init__.py
+    - bcnav_pipeline/evaluation/compiled_drive.py
+    - bcnav_pipeline/evaluation/controllers.py
+    - bcnav_pipeline/evaluation/episodes.py
+    - bcnav_pipeline/evaluation/jobs.py
+    - bcnav_pipeline/evaluation/methods.py
+    - bcnav_pipeline/evaluation/metrics.py
+    - bcnav_pipeline/evaluation/rollout.py
+    - bcnav_pipeline/evaluation/trials.py
+    - bcnav_pipeline/features.py
+    - bcnav_pipeline/nav/__init__.py
+    - bcnav_pipeline/nav/costmap.py
+    - bcnav_pipeline/nav/dwa_kernel.py
+    - bcnav_pipeline/nav/footprint.py
+    - bcnav_pipeline/nav/global_planner.py
+    - bcnav_pipeline/nav/grid_dijkstra.py
+    - bcnav_pipeline/nav/local_planner.py
+    - bcnav_pipeline/nav/sampling.py
+    - bcnav_pipeline/nav/stack.py
+    - bcnav_pipeline/numba_compat.py
+    - bcnav_pipeline/policies/__init__.py
+    - bcnav_pipeline/policies/bc/__init__.py
+    - bcnav_pipeline/policies/bc/configuration_bc.py
+    - bcnav_pipeline/policies/bc/eval_kernel_bc.py
+    - bcnav_pipeline/policies/bc/hand_step_bc.py
+    - bcnav_pipeline/policies/bc/modeling_bc.py
+    - bcnav_pipeline/policies/bc/processor_bc.py
+    - bcnav_pipeline/policies/bojarski/__init__.py
+    - bcnav_pipeline/policies/bojarski/configuration_bojarski.py
+    - bcnav_pipeline/policies/bojarski/hand_step_bojarski.py
+    - bcnav_pipeline/policies/bojarski/modeling_bojarski.py
+    - bcnav_pipeline/policies/bojarski/processor_bojarski.py
+    - bcnav_pipeline/policies/config_base.py
+    - bcnav_pipeline/policies/control_actions.py
+    - bcnav_pipeline/policies/eval_graph.py
+    - bcnav_pipeline/policies/hand_step.py
+    - bcnav_pipeline/policies/layers.py
+    - bcnav_pipeline/policies/pfeiffer/__init__.py
+    - bcnav_pipeline/policies/pfeiffer/configuration_pfeiffer.py
+    - bcnav_pipeline/policies/pfeiffer/hand_step_pfeiffer.py
+    - bcnav_pipeline/policies/pfeiffer/modeling_pfeiffer.py
+    - bcnav_pipeline/policies/pfeiffer/processor_pfeiffer.py
+    - bcnav_pipeline/policies/policy.py
+    - bcnav_pipeline/policies/processor_base.py
+    - bcnav_pipeline/policies/registry.py
+    - bcnav_pipeline/report/__init__.py
+    - bcnav_pipeline/report/loaders.py
+    - bcnav_pipeline/sim/__init__.py
+    - bcnav_pipeline/sim/kinematic.py
+    - bcnav_pipeline/sim/robot.py
+    - bcnav_pipeline/sim/scene.py
+    - bcnav_pipeline/sim/sensors.py
+    - bcnav_pipeline/sim/simulation.py
+    - bcnav_pipeline/stages/evaluate.py
+    - bcnav_pipeline/training/__init__.py
+    - bcnav_pipeline/training/checkpoint.py
+    - bcnav_pipeline/training/data.py
+    - bcnav_pipeline/training/layout.py
+    - bcnav_pipeline/training/loop.py
+    - bcnav_pipeline/training/runner.py
+    - bcnav_pipeline/transforms/__init__.py
+    - bcnav_pipeline/transforms/augment.py
+    - bcnav_pipeline/transforms/episodes.py
+    - bcnav_pipeline/transforms/segment.py
+    - bcnav_pipeline/worlds/__init__.py
+    - bcnav_pipeline/worlds/builtin/simple_test.yaml
+    - bcnav_pipeline/worlds/builtin/simple_train.yaml
+    - bcnav_pipeline/worlds/builtin/urban_test.yaml
+    - bcnav_pipeline/worlds/builtin/urban_train.yaml
+    - bcnav_pipeline/worlds/geometry.py
+    - bcnav_pipeline/worlds/loader.py
+    - bcnav_pipeline/worlds/model.py
     params:
     - suites
     - sim
@@ -206,9 +500,42 @@ stages:
     - datasets/simple/human_eval_raw
     - stages/evaluate/urban/trials.parquet
     - datasets/urban/human_eval_raw
+    - bcnav_pipeline/__init__.py
+    - bcnav_pipeline/config.py
+    - bcnav_pipeline/constants.py
+    - bcnav_pipeline/data/__init__.py
+    - bcnav_pipeline/data/batched_writer.py
+    - bcnav_pipeline/data/episode.py
+    - bcnav_pipeline/data/fast_stats.py
+    - bcnav_pipeline/data/features.py
+    - bcnav_pipeline/data/hashing.py
+    - bcnav_pipeline/data/layout.py
+    - bcnav_pipeline/data/provenance.py
+    - bcnav_pipeline/data/reader.py
+    - bcnav_pipeline/data/stats.py
+    - bcnav_pipeline/data/validate.py
+    - bcnav_pipeline/data/writer.py
+    - bcnav_pipeline/evaluation/__init__.py
+    - bcnav_pipeline/evaluation/methods.py
+    - bcnav_pipeline/evaluation/metrics.py
+    - bcnav_pipeline/evaluation/summary.py
+    - bcnav_pipeline/evaluation/trials.py
+    - bcnav_pipeline/report/__init__.py
+    - bcnav_pipeline/report/build.py
+    - bcnav_pipeline/report/figures.py
+    - bcnav_pipeline/report/html.py
+    - bcnav_pipeline/report/loaders.py
     - bcnav_pipeline/stages/report.py
-    - bcnav_pipeline/report
-    - bcnav_pipeline/evaluation
+    - bcnav_pipeline/viz/__init__.py
+    - bcnav_pipeline/viz/maps.py
+    - bcnav_pipeline/worlds/__init__.py
+    - bcnav_pipeline/worlds/builtin/simple_test.yaml
+    - bcnav_pipeline/worlds/builtin/simple_train.yaml
+    - bcnav_pipeline/worlds/builtin/urban_test.yaml
+    - bcnav_pipeline/worlds/builtin/urban_train.yaml
+    - bcnav_pipeline/worlds/geometry.py
+    - bcnav_pipeline/worlds/loader.py
+    - bcnav_pipeline/worlds/model.py
     params:
     - suites
     - report

@@ -1,4 +1,6 @@
-"""Locating a project root and loading its params and stages."""
+"""Opening a project from the command line: locating its root, layering its params files,
+loading the built-in stages (:mod:`bcnav_pipeline.stages`) into a
+:class:`~bcnav_pipeline.pipeline.Project`."""
 
 from __future__ import annotations
 
@@ -6,7 +8,8 @@ import os
 from pathlib import Path
 
 from bcnav_pipeline.config import load_params
-from bcnav_pipeline.pipeline import Project, Registry, default_registry
+from bcnav_pipeline.pipeline import Project, Registry
+from bcnav_pipeline.stages import default_registry
 
 ROOT_ENV = "BCNAV_ROOT"
 PARAMS_ENV = "BCNAV_PARAMS"

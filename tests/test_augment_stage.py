@@ -113,6 +113,6 @@ def test_segment_and_augment_datasets_record_stage_provenance(trained):
         made_by = read_provenance(root / name)["provenance"]
         assert made_by["stage"] == stage.NAME
         assert made_by["params"] == trained.params.slice(stage.STAGE.params)
-        assert "git_sha" in made_by and "git_dirty" in made_by
+        assert "git_sha" not in made_by and "git_dirty" not in made_by
         assert made_by["suite"] == SUITE and made_by["kind"] == name.split("_")[0]
     assert read_provenance(root / "human_train")["provenance"]["stack_size"] == 2

@@ -100,16 +100,16 @@ def test_validate_of_a_folder_without_info_json(tmp_path):
     assert validate_dataset(tmp_path) == [f"{tmp_path}: not a LeRobot dataset (no meta/info.json)"]
 
 
-def test_stage_provenance_names_stage_params_slice_and_git_sha(tmp_path):
+def test_stage_provenance_names_stage_and_params_slice_only(tmp_path):
     ctx = SimpleNamespace(
         stage=SimpleNamespace(name="segment", params=("segment", "actions.radius_m")),
         params=Params(),
-        root=tmp_path,  # not a git repository: the SHA is unknown
+        root=tmp_path,
     )
     provenance = stage_provenance(ctx, suite="simple")
     assert provenance["stage"] == "segment" and provenance["suite"] == "simple"
     assert provenance["params"] == {"segment": {"displacement_m": 2.0}, "actions.radius_m": 2.0}
-    assert "git_sha" in provenance and provenance["git_sha"] is None
+    assert "git_sha" not in provenance  # a fact of the run (run.json), not of the data
     json.dumps(provenance)
 
 

@@ -130,4 +130,4 @@ def test_rollout_dataset_records_stage_provenance(evaluated) -> None:
     made_by = read_provenance(evaluated / "datasets/simple/eval_rollouts")["provenance"]
     assert made_by["stage"] == evaluate.NAME and made_by["suite"] == "simple"
     assert made_by["params"] == _project(evaluated).params.slice(evaluate.STAGE.params)
-    assert "git_sha" in made_by
+    assert "git_sha" not in made_by

@@ -80,7 +80,7 @@ def test_stage_writes_a_loadable_planner_dataset(tmp_path):
     assert check_stats(root) == []
     made_by = read_provenance(root)["provenance"]
     assert made_by["stage"] == stage.NAME and made_by["seed"] == 3
-    assert made_by["params"] == project.params.slice(stage.STAGE.params) and "git_sha" in made_by
+    assert made_by["params"] == project.params.slice(stage.STAGE.params) and "git_sha" not in made_by
 
 
 def test_one_seed_gives_identical_data_for_one_and_two_workers(tmp_path):

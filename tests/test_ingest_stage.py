@@ -168,4 +168,4 @@ def test_ingested_datasets_record_stage_provenance(scripted):
         made_by = read_provenance(scripted.root / "datasets/simple" / name)["provenance"]
         assert made_by["stage"] == ingest_human_demos.NAME
         assert made_by["params"] == scripted.params.slice(ingest_human_demos.STAGE.params)
-        assert "git_sha" in made_by and made_by["suite"] == "simple" and made_by["source"] == "scripted"
+        assert "git_sha" not in made_by and made_by["suite"] == "simple" and made_by["source"] == "scripted"

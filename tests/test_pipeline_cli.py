@@ -104,3 +104,29 @@ def test_progress_is_off_under_ci(monkeypatch):
     monkeypatch.setenv("CI", "true")
     assert not _common.interactive()
     assert _common.progress_factory() is log_progress
+
+
+def test_status_shows_the_last_failure_until_a_run_succeeds(fake_project):
+    assert bcnav(fake_project, "stage", "run", "all").returncode == 0
+    failed = bcnav(fake_project, "stage", "run", "numbers", "--force", env={"FAKE_FAIL": "numbers"})
+    assert failed.returncode == 1
+    record = json.loads((fake_project / "stages/numbers/failed.json").read_text())
+    assert record["error"] == "RuntimeError: numbers failed half-way"
+    status = bcnav(fake_project, "stage", "status")
+    line = next(line for line in status.stdout.splitlines() if line.startswith("numbers"))
+    assert "up to date" in line and record["failed_at"] in line and record["error"] in line
+    assert bcnav(fake_project, "stage", "run", "numbers", "--force").returncode == 0
+    assert not (fake_project / "stages/numbers/failed.json").exists()
+    assert "failed" not in bcnav(fake_project, "stage", "status").stdout
+
+
+@pytest.mark.parametrize(
+    "modules, message",
+    [("no_such_stage_module", "cannot import stage module no_such_stage_module"),
+     ("json", "stage module json defines neither STAGE nor STAGES")],
+)
+def test_a_bad_stage_module_exits_2_with_one_line(fake_project, modules, message):
+    out = bcnav(fake_project, "stage", "status", env={"BCNAV_STAGE_MODULES": modules})
+    assert out.returncode == 2
+    assert message in out.stderr and "Traceback" not in out.stderr
+    assert len(out.stderr.strip().splitlines()) == 1

@@ -11,7 +11,7 @@ from pathlib import Path
 import pytest
 import yaml
 
-from bcnav_pipeline.dvc import check_dvc_yaml, render_dvc_yaml
+from bcnav_pipeline.pipeline.dvc import check_dvc_yaml, render_dvc_yaml
 from bcnav_pipeline.project import open_project
 from conftest import fake_registry
 

@@ -79,8 +79,8 @@ def test_code_change_is_detected(fake_project):
     module = fake_project / "fake_stages.py"
     module.write_text(module.read_text() + "\n# a change\n")
     got = reasons(project(fake_project))
-    assert got["numbers"] == ["code changed"]
-    assert got["total"] == ["code changed", "upstream stale: numbers"]
+    assert got["numbers"] == ["code changed: fake_stages.py"]
+    assert got["total"] == ["code changed: fake_stages.py", "upstream stale: numbers"]
 
 
 def test_missing_output_is_detected(fake_project):
@@ -93,21 +93,32 @@ def test_never_run(fake_project):
     assert reasons(project(fake_project)) == {"numbers": ["never run"], "total": ["never run", "upstream stale: numbers"]}
 
 
-def test_failing_stage_keeps_previous_outputs(fake_project, monkeypatch):
+def test_failing_stage_keeps_previous_outputs_and_their_provenance(fake_project, monkeypatch):
     run_all(project(fake_project, "generate.seed=1"))
     before = (fake_project / NUMBERS).read_text()
+    records = {name: (fake_project / "stages/numbers" / name).read_bytes()
+               for name in ("run.json", "fingerprint.json")}
     monkeypatch.setenv("FAKE_FAIL", "numbers")
     with pytest.raises(RuntimeError, match="failed half-way"):
         run_all(project(fake_project, "generate.seed=2"))
     assert (fake_project / NUMBERS).read_text() == before
     assert not list((fake_project / TMP_DIRNAME).glob("*"))
-    run_info = json.loads((fake_project / "stages/numbers/run.json").read_text())
-    assert run_info["status"] == "failed"
-    assert "failed half-way" in run_info["error"]
+    for name, data in records.items():  # still the record of the outputs in place
+        assert (fake_project / "stages/numbers" / name).read_bytes() == data, name
+    failure = json.loads((fake_project / "stages/numbers/failed.json").read_text())
+    assert failure["status"] == "failed"
+    assert failure["error"] == "RuntimeError: numbers failed half-way"
+    assert failure["params"]["generate.seed"] == 2
+    assert failure["failed_at"] >= failure["started_at"] and "git_sha" in failure and failure["command"]
+    last = {s.name: s.last_failure for s in status(project(fake_project, "generate.seed=2"))}
+    assert last["numbers"]["error"] == "RuntimeError: numbers failed half-way"
+    assert last["total"] is None
     monkeypatch.delenv("FAKE_FAIL")
     assert reasons(project(fake_project, "generate.seed=2"))["numbers"] == ["params changed: generate.seed"]
     run_all(project(fake_project, "generate.seed=2"))
     assert json.loads((fake_project / NUMBERS).read_text())[0] == 2
+    assert not (fake_project / "stages/numbers/failed.json").exists()
+    assert json.loads((fake_project / "stages/numbers/run.json").read_text())["params"]["generate.seed"] == 2
 
 
 def test_sigkill_keeps_previous_outputs_and_reruns(fake_project):
@@ -159,6 +170,8 @@ def test_run_json_has_provenance(fake_project):
     assert "numpy" in info["package_versions"]
     assert info["duration_s"] >= 0 and info["started_at"] <= info["ended_at"]
     assert "git_sha" in info
+    assert info["cpu"]["logical_cores"] >= 1 and isinstance(info["cpu"]["flags"], list)
+    assert "dispatch" in info
 
 
 def test_force_reruns_an_up_to_date_stage(fake_project):

@@ -15,7 +15,7 @@ app = typer.Typer(help="Generate or check dvc.yaml from the stage registry.", no
 @handle_errors
 def generate(root: Path | None = RootOption, params: list[Path] | None = ParamsOption) -> None:
     """Write dvc.yaml (one DVC stage per registered stage)."""
-    from bcnav_pipeline.dvc import render_dvc_yaml
+    from bcnav_pipeline.pipeline.dvc import render_dvc_yaml
 
     project = open_project_from_options(root, params, [])
     path = project.root / "dvc.yaml"
@@ -30,7 +30,7 @@ def generate(root: Path | None = RootOption, params: list[Path] | None = ParamsO
 @handle_errors
 def check(root: Path | None = RootOption, params: list[Path] | None = ParamsOption) -> None:
     """Exit 1 and list the differences when dvc.yaml and the registry disagree."""
-    from bcnav_pipeline.dvc import check_dvc_yaml
+    from bcnav_pipeline.pipeline.dvc import check_dvc_yaml
 
     project = open_project_from_options(root, params, [])
     problems = check_dvc_yaml(project)

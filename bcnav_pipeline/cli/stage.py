@@ -47,7 +47,11 @@ def stage_status(
     project = open_project_from_options(root, params, sets)
     for item in status(project):
         state = "up to date" if item.up_to_date else "stale"
-        typer.echo(f"{item.name:<26} {state}" + (f": {'; '.join(item.reasons)}" if item.reasons else ""))
+        line = f"{item.name:<26} {state}" + (f": {'; '.join(item.reasons)}" if item.reasons else "")
+        if item.last_failure:
+            failure = item.last_failure
+            line += f" [last run failed at {failure.get('failed_at') or '?'}: {failure.get('error') or '?'}]"
+        typer.echo(line)
 
 
 @app.command("run")
@@ -55,6 +59,9 @@ def stage_status(
 def run(
     name: str = typer.Argument(..., help="A stage name, or 'all' for every stale stage in order."),
     force: bool = typer.Option(False, "--force", help="Run even when up to date (with 'all': every stage)."),
+    no_reuse: bool = typer.Option(
+        False, "--no-reuse", help="Recompute every unit of work (training runs) instead of carrying "
+        "unchanged ones over from the last run."),
     root: Path | None = RootOption,
     params: list[Path] | None = ParamsOption,
     sets: list[str] | None = SetOption,
@@ -72,9 +79,9 @@ def run(
             typer.echo(f"{result.name}: up to date")
 
     if name == "all":
-        results = run_all(project, force=force, progress=progress, on_stage=show)
+        results = run_all(project, force=force, progress=progress, on_stage=show, reuse=not no_reuse)
     else:
-        results = [run_stage(project, name, force=force, progress=progress)]
+        results = [run_stage(project, name, force=force, progress=progress, reuse=not no_reuse)]
         show(results[0])
     if not results:
         typer.echo("no stages are registered")

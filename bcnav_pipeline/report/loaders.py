@@ -120,12 +120,12 @@ def protocol(params: Params) -> dict[str, Any]:
     }
 
 
-def provenance(root: Path) -> dict[str, Any]:
-    """Git SHA (and whether the tree was dirty), package versions."""
-    from bcnav_pipeline.pipeline import git_dirty, git_sha, package_versions
-
+def provenance(
+    git_sha: str | None, git_dirty: bool | None, packages: dict[str, str | None]
+) -> dict[str, Any]:
+    """The report's provenance block from the run's git SHA, dirty flag and package versions."""
     return {
-        "git_sha": git_sha(Path(root)) or "unknown (not a git checkout or no commit)",
-        "git_dirty": git_dirty(Path(root)),
-        "packages": {k: v or "not installed" for k, v in package_versions().items()},
+        "git_sha": git_sha or "unknown (not a git checkout or no commit)",
+        "git_dirty": git_dirty,
+        "packages": {k: v or "not installed" for k, v in packages.items()},
     }

@@ -59,7 +59,5 @@ STAGE = Stage(
     params=("suites", "augment", "actions", "features", "sim.lidar.num_beams"),
     inputs=_inputs,
     outputs=_outputs,
-    code=("bcnav_pipeline.transforms", "bcnav_pipeline.actions", "bcnav_pipeline.features",
-          "bcnav_pipeline.data"),
     run=run,
 )

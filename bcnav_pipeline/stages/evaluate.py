@@ -86,8 +86,5 @@ STAGE = Stage(
             "train.methods"),
     inputs=_inputs,
     outputs=_outputs,
-    code=("bcnav_pipeline.evaluation", "bcnav_pipeline.sim", "bcnav_pipeline.nav",
-          "bcnav_pipeline.policies", "bcnav_pipeline.features", "bcnav_pipeline.actions",
-          "bcnav_pipeline.worlds", "bcnav_pipeline.demos.planner"),
     run=run,
 )

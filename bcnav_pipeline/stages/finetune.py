@@ -8,16 +8,19 @@ bc model from scratch on ``human_train`` with the same schedule ->
 
 from __future__ import annotations
 
-from bcnav_pipeline.pipeline import Stage, StageContext
+from bcnav_pipeline.pipeline import Stage, StageContext, StageInputError
 from bcnav_pipeline.training.phases import phase_inputs, phase_outputs
-from bcnav_pipeline.training.stage_run import run_phase
+from bcnav_pipeline.training.stage_run import PhaseInputError, run_phase
 
 PHASE = "finetune"
 
 
 def run(ctx: StageContext) -> None:
     """Fine-tune every method on human data, for each suite and seed."""
-    run_phase(ctx, PHASE)
+    try:
+        run_phase(ctx, PHASE)
+    except PhaseInputError as exc:
+        raise StageInputError(str(exc)) from None
 
 
 STAGE = Stage(
@@ -36,6 +39,5 @@ STAGE = Stage(
     ),
     inputs=lambda p: phase_inputs(p, PHASE),
     outputs=lambda p: phase_outputs(p, PHASE),
-    code=("bcnav_pipeline.policies", "bcnav_pipeline.training"),
     run=run,
 )

@@ -93,8 +93,5 @@ STAGE = Stage(
             "generate.min_start_goal_distance_m", "generate.seed"),
     inputs=lambda p: [],
     outputs=_outputs,
-    code=("bcnav_pipeline.sim", "bcnav_pipeline.nav", "bcnav_pipeline.demos.planner",
-          "bcnav_pipeline.actions", "bcnav_pipeline.features", "bcnav_pipeline.worlds",
-          "bcnav_pipeline.data"),
     run=run,
 )

@@ -131,10 +131,5 @@ STAGE = Stage(
     params=("suites", "sim", "nav", "ingest", "segment.displacement_m"),
     inputs=_inputs,
     outputs=_outputs,
-    code=(*(f"bcnav_pipeline.demos.{m}" for m in (
-        "recording", "validate", "resample", "pose_log", "rosbag_log", "layout", "scripted",
-        "ingest", "jobs", "suite")),
-        "bcnav_pipeline.sim", "bcnav_pipeline.nav", "bcnav_pipeline.worlds",
-        "bcnav_pipeline.features", "bcnav_pipeline.data", "bcnav_pipeline.transforms.segment"),
     run=run,
 )

@@ -7,16 +7,19 @@ on ``datasets/<suite>/planner_raw`` (control frames) ->
 
 from __future__ import annotations
 
-from bcnav_pipeline.pipeline import Stage, StageContext
+from bcnav_pipeline.pipeline import Stage, StageContext, StageInputError
 from bcnav_pipeline.training.phases import phase_inputs, phase_outputs
-from bcnav_pipeline.training.stage_run import run_phase
+from bcnav_pipeline.training.stage_run import PhaseInputError, run_phase
 
 PHASE = "pretrain"
 
 
 def run(ctx: StageContext) -> None:
     """Pretrain every method on planner data, for each suite and seed."""
-    run_phase(ctx, PHASE)
+    try:
+        run_phase(ctx, PHASE)
+    except PhaseInputError as exc:
+        raise StageInputError(str(exc)) from None
 
 
 STAGE = Stage(
@@ -35,6 +38,5 @@ STAGE = Stage(
     ),
     inputs=lambda p: phase_inputs(p, PHASE),
     outputs=lambda p: phase_outputs(p, PHASE),
-    code=("bcnav_pipeline.policies", "bcnav_pipeline.training"),
     run=run,
 )

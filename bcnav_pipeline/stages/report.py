@@ -13,6 +13,7 @@ import json
 import pandas as pd
 
 from bcnav_pipeline.pipeline import Stage, StageContext, StageInputError
+from bcnav_pipeline.pipeline.provenance import git_dirty, git_sha, package_versions
 from bcnav_pipeline.report import loaders
 from bcnav_pipeline.report.build import ReportInputs, build_report
 from bcnav_pipeline.worlds import WorldFileError, load_world
@@ -47,7 +48,7 @@ def run(ctx: StageContext) -> None:
         protocol=loaders.protocol(p),
         datasets=loaders.dataset_summaries(ctx.root, list(p.suites)),
         stage_runs=loaders.stage_runs(ctx.root),
-        provenance=loaders.provenance(ctx.root),
+        provenance=loaders.provenance(git_sha(ctx.root), git_dirty(ctx.root), package_versions()),
     )
     artifacts = build_report(inputs, p.report, n_points=p.evaluate.path_resample_points)
     ctx.output_path(HTML).write_text(artifacts.html, encoding="utf-8")
@@ -67,7 +68,6 @@ STAGE = Stage(
     params=("suites", "report", "evaluate", "train.seeds"),
     inputs=_inputs,
     outputs=lambda params: [HTML, METRICS, FIGURES],
-    code=("bcnav_pipeline.report", "bcnav_pipeline.evaluation"),
     metrics=(METRICS,),
     run=run,
 )

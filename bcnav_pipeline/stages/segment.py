@@ -64,6 +64,5 @@ STAGE = Stage(
     params=("suites", "segment", "actions", "sim.lidar.num_beams"),
     inputs=_inputs,
     outputs=_outputs,
-    code=("bcnav_pipeline.transforms", "bcnav_pipeline.actions", "bcnav_pipeline.data"),
     run=run,
 )

@@ -12,9 +12,14 @@ from bcnav_pipeline.training.jobs import TrainJob, run_jobs
 from bcnav_pipeline.training.phases import plan_jobs
 
 
+class PhaseInputError(ValueError):
+    """A training dataset or init checkpoint that cannot be used (bad input, not a bug)."""
+
+
 def run_phase(ctx: Any, phase: str) -> None:
-    """Plan and run the jobs of ``phase`` in ``ctx`` (a ``pipeline.StageContext``)."""
-    from bcnav_pipeline.pipeline import StageInputError
+    """Plan and run the jobs of ``phase`` in ``ctx`` (a ``pipeline.StageContext``).
+
+    Raises :class:`PhaseInputError` when a dataset or checkpoint cannot be used."""
 
     params = ctx.params
     jobs = plan_jobs(params, phase, ctx.input_path, ctx.output_path)
@@ -32,7 +37,7 @@ def run_phase(ctx: Any, phase: str) -> None:
         try:
             run_jobs(jobs, workers=workers, on_done=done, on_epoch=bar.advance)
         except (TrainingDataError, CheckpointError, ProcessorError) as exc:
-            raise StageInputError(f"{phase}: {exc}") from exc
+            raise PhaseInputError(f"{phase}: {exc}") from exc
     ctx.record("workers", workers)
     ctx.record("wall_seconds", round(time.perf_counter() - started, 3))
     ctx.record(

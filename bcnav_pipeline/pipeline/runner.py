@@ -1,0 +1,139 @@
+"""Running stages: one stage if it is stale, or every stale stage and all downstream of it.
+
+A stage writes into a temporary folder (``ctx.output_path``); only when it returns are its
+outputs renamed into place (:mod:`.outputs`), then its fingerprint and ``run.json`` written. A
+stage that raises or is killed leaves the previous outputs, fingerprint and ``run.json`` as
+they were; a raised failure is recorded in ``stages/<stage>/failed.json`` (:mod:`.provenance`).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import logging
+import time
+from collections.abc import Callable
+
+from bcnav_pipeline.pipeline.context import ProgressFactory, StageContext, log_progress
+from bcnav_pipeline.pipeline.fingerprint import stage_fingerprint
+from bcnav_pipeline.pipeline.outputs import (
+    discard,
+    new_tmp_root,
+    recover_interrupted,
+    stage_lock,
+    swap_into_place,
+    write_json_atomic,
+)
+from bcnav_pipeline.pipeline.project import Project
+from bcnav_pipeline.pipeline.provenance import failure_record, now_utc, run_record
+from bcnav_pipeline.pipeline.stage import StageInputError, path_covers
+from bcnav_pipeline.pipeline.status import stale_reasons, status
+
+log = logging.getLogger(__name__)
+
+
+@dataclasses.dataclass
+class RunResult:
+    name: str
+    status: str  # "ran", "skipped", "failed"
+    reasons: list[str]
+    duration_s: float = 0.0
+    error: str | None = None
+
+
+def _check_inputs_exist(project: Project, name: str) -> None:
+    stage = project.registry.get(name)
+    missing = [p for p in stage.inputs(project.params) if not (project.root / p).exists()]
+    if not missing:
+        return
+    producers = project.registry.producers(project.params)
+    upstream = sorted({producers[o] for o in producers for p in missing if path_covers(o, p)})
+    hint = f"; run {', '.join(upstream)} first" if upstream else "; no stage writes it, so it must be provided"
+    raise StageInputError(f"stage {name}: missing input(s) {', '.join(missing)}{hint}")
+
+
+def run_stage(
+    project: Project,
+    name: str,
+    force: bool = False,
+    progress: ProgressFactory = log_progress,
+    why: list[str] | None = None,
+    reuse: bool = True,
+) -> RunResult:
+    """Run one stage if it is stale (or ``force``); outputs land atomically.
+
+    ``why`` adds reasons decided by the caller (e.g. an upstream stage reran). ``reuse=False``
+    recomputes every unit of work instead of carrying unchanged ones over
+    (:meth:`StageContext.reuse`)."""
+    stage = project.registry.get(name)
+    with stage_lock(project, stage):
+        recover_interrupted(project, stage)
+        fingerprint = stage_fingerprint(project, stage)
+        reasons = stale_reasons(project, stage, fingerprint) + list(why or [])
+        if not reasons and not force:
+            log.info("%s: up to date, skipped", name)
+            return RunResult(name, "skipped", [])
+        if force and not reasons:
+            reasons = ["forced"]
+        _check_inputs_exist(project, name)
+        stored = project.stored_fingerprint(name) or {}
+        previous_units = (stored.get("units") or {}) if reuse else {}
+        tmp_root = new_tmp_root(project, stage)
+        ctx = StageContext(project, stage, tmp_root, progress, fingerprint, previous_units)
+        started_at = now_utc()
+        t0 = time.perf_counter()
+        log.info("%s: running (%s)", name, "; ".join(reasons))
+        try:
+            stage.run(ctx)
+            units = ctx.units.close(tmp_root)
+            swap_into_place(project, stage, tmp_root)
+            write_json_atomic(project.fingerprint_path(name), {**fingerprint, "units": units})
+            write_json_atomic(project.run_path(name), run_record(
+                stage=name, root=project.root, reasons=reasons,
+                params_files=[str(p) for p in project.params_files], fingerprint=fingerprint,
+                outputs=stage.outputs(project.params), seeds=ctx.seeds, records=ctx.records,
+                units=ctx.units.summary(), started_at=started_at,
+                duration_s=time.perf_counter() - t0,
+            ))
+            project.failure_path(name).unlink(missing_ok=True)
+        except BaseException as exc:
+            duration_s = time.perf_counter() - t0
+            discard(project, stage, tmp_root)
+            write_json_atomic(project.failure_path(name), failure_record(
+                stage=name, root=project.root, error=exc, reasons=reasons,
+                params_files=[str(p) for p in project.params_files],
+                params=fingerprint["params"], started_at=started_at, duration_s=duration_s,
+            ))
+            log.error("%s: failed after %.1f s: %s", name, duration_s, exc)
+            raise
+        discard(project, stage, tmp_root)
+        duration_s = time.perf_counter() - t0
+        log.info("%s: done in %.1f s", name, duration_s)
+        return RunResult(name, "ran", reasons, duration_s)
+
+
+def run_all(
+    project: Project,
+    force: bool = False,
+    progress: ProgressFactory = log_progress,
+    on_stage: Callable[[RunResult], None] | None = None,
+    reuse: bool = True,
+) -> list[RunResult]:
+    """Run every stale stage and everything downstream of it, in dependency order."""
+    results = []
+    if force:
+        stale = set(project.registry.names())
+    else:
+        stale = project.registry.downstream({s.name for s in status(project) if s.reasons}, project.params)
+    ran: list[str] = []
+    for stage in project.registry.ordered(project.params):
+        if stage.name in stale:
+            upstream_ran = [u for u in project.registry.upstream(stage.name, project.params) if u in ran]
+            why = [f"upstream reran: {', '.join(upstream_ran)}"] if upstream_ran else []
+            result = run_stage(project, stage.name, force=True, progress=progress, why=why, reuse=reuse)
+            ran.append(stage.name)
+        else:
+            result = RunResult(stage.name, "skipped", [])
+        results.append(result)
+        if on_stage:
+            on_stage(result)
+    return results

@@ -1,0 +1,87 @@
+"""A stage (what it reads, writes and depends on) and the errors the pipeline raises."""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Callable
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+from bcnav_pipeline.config import Params
+
+if TYPE_CHECKING:
+    from bcnav_pipeline.pipeline.context import StageContext
+
+
+class StageInputError(Exception):
+    """Bad input to a stage (a corrupt file, a missing field): the CLI exits 2 with the message."""
+
+
+class StageError(Exception):
+    """A stage failed for a reason inside the pipeline (the CLI exits 1)."""
+
+
+class UnknownStageError(KeyError):
+    """A stage name that is not registered."""
+
+    def __str__(self) -> str:
+        return str(self.args[0])
+
+
+class StageModuleError(Exception):
+    """A stage module that cannot be imported or defines no stage (the CLI exits 2)."""
+
+
+PathsFn = Callable[[Params], list[str]]
+
+
+def _no_paths(params: Params) -> list[str]:
+    return []
+
+
+@dataclasses.dataclass(frozen=True)
+class Stage:
+    """One step of the pipeline. ``run`` is a thin wrapper over library code.
+
+    Attributes:
+        name: the stage's name (``bcnav stage run <name>``).
+        run: called with a :class:`~bcnav_pipeline.pipeline.context.StageContext`.
+        params: dotted params keys whose values are part of the fingerprint.
+        inputs: project-relative paths the stage reads, given the params.
+        outputs: project-relative paths the stage writes, given the params.
+        metrics: outputs that are DVC metrics files.
+        description: one line for listings (default: first line of ``run``'s docstring).
+        version: bump to invalidate every cached output of the stage by hand.
+
+    The code version is not declared: it is computed from what ``run``'s module imports
+    (:mod:`bcnav_pipeline.pipeline.imports`).
+    """
+
+    name: str
+    run: Callable[[StageContext], None]
+    params: tuple[str, ...] = ()
+    inputs: PathsFn = _no_paths
+    outputs: PathsFn = _no_paths
+    metrics: tuple[str, ...] = ()
+    description: str = ""
+    version: int = 1
+
+    @property
+    def module(self) -> str:
+        return self.run.__module__
+
+    def summary(self) -> str:
+        """The description, else the first line of ``run``'s docstring."""
+        doc_lines = (self.run.__doc__ or "").strip().splitlines()
+        return self.description or (doc_lines[0] if doc_lines else "")
+
+
+def path_covers(output: str, input_path: str) -> bool:
+    """True when one of the two project-relative paths is the other or a folder holding it."""
+    out, inp = Path(output), Path(input_path)
+    return out == inp or out in inp.parents or inp in out.parents
+
+
+def path_within(path: str, declared: str) -> bool:
+    """True when ``path`` is ``declared`` or lies inside the folder ``declared``."""
+    return Path(path) == Path(declared) or Path(declared) in Path(path).parents
