@@ -58,8 +58,9 @@ def test_log_has_one_row_per_epoch_with_loss_and_accuracy(decision_table, tmp_pa
     with open(tmp_path / "log.csv") as handle:
         rows = list(csv.DictReader(handle))
     assert [int(r["epoch"]) for r in rows] == [1, 2, 3]
-    for key in ("train_loss", "train_accuracy", "val_loss", "val_accuracy", "samples", "seconds"):
+    for key in ("train_loss", "train_accuracy", "val_loss", "val_accuracy", "samples"):
         assert all(r[key] not in ("", None) for r in rows), key
+    assert "seconds" not in rows[0]  # wall-clock time is no part of a checkpoint folder
     # 6 episodes x 10 samples, 2 episodes held out -> 40 training samples per epoch
     assert {int(r["samples"]) for r in rows} == {40}
 

@@ -155,7 +155,7 @@ def info_command(
     echo("provenance")
     echo(f"  stage       {made_by.get('stage') or run.get('stage') or 'unknown'}")
     echo(f"  git sha     {made_by.get('git_sha') or run.get('git_sha') or 'unknown'}")
-    echo(f"  created     {provenance.get('created_at_utc', 'unknown')}")
+    echo(f"  created     {provenance.get('created_at_utc') or run.get('ended_at') or 'unknown'}")
     echo(
         f"  versions    bcnav {provenance.get('bcnav_version', '?')}, "
         f"lerobot {provenance.get('lerobot_version', '?')}"

@@ -54,7 +54,7 @@ def card_description(summary: dict[str, Any]) -> str:
             f"- **bcnav version:** {provenance.get('bcnav_version', 'unknown')}; "
             f"**lerobot version:** {provenance.get('lerobot_version', 'unknown')}"
         ),
-        f"- **Created:** {provenance.get('created_at_utc', 'unknown')}",
+        f"- **Created:** {provenance.get('created_at_utc') or run.get('ended_at') or 'unknown'}",
     ]
     other = {k: v for k, v in made_by.items() if k not in ("stage", "git_sha", "git_dirty", "params")}
     if other:

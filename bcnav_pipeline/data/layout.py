@@ -3,7 +3,9 @@
 * Episode metadata: extra columns of LeRobot's own per-episode table
   (``meta/episodes/chunk-*/file-*.parquet``), prefixed ``bcnav/``. LeRobot loads them (they
   are visible to ``LeRobotDataset(..., episode_filter=...)``) and they travel with a hub push.
-* Dataset provenance (stage, params, git SHA, creation time): ``meta/bcnav.json``.
+* Dataset provenance (stage, params, package versions): ``meta/bcnav.json``. It holds only
+  facts the data are a function of; when and by which commit a dataset was written is in the
+  producing stage's ``stages/<stage>/run.json``.
 """
 
 from __future__ import annotations
@@ -26,9 +28,6 @@ COL_GOAL = META_PREFIX + "goal"
 COL_SEED = META_PREFIX + "seed"
 COL_SOURCE = META_PREFIX + "source"
 COL_EXTRA = META_PREFIX + "extra_json"
-
-#: Keys of ``meta/bcnav.json`` that hold wall-clock facts (left out of content hashes).
-WALL_CLOCK_KEYS = ("created_at_utc", "write_seconds")
 
 
 def data_files(root: Path) -> list[Path]:

@@ -28,7 +28,6 @@ import time
 from collections import Counter
 from collections.abc import Iterable, Iterator
 from dataclasses import dataclass, field
-from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
 from unittest import mock
@@ -292,8 +291,6 @@ def _write_provenance(root: Path, summary: DatasetSummary, provenance: dict[str,
         "sources": summary.sources,
         "bcnav_version": __version__,
         "lerobot_version": getattr(lerobot, "__version__", "unknown"),
-        "created_at_utc": datetime.now(UTC).isoformat(timespec="seconds"),
-        "write_seconds": round(summary.write_seconds, 4),
         "provenance": provenance,
     }
     path = root / PROVENANCE_FILE

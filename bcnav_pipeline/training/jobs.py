@@ -54,6 +54,7 @@ class TrainJob:
         settings: loop hyper-parameters.
         config: the method's config as a dict (``None``: from ``init_checkpoint`` or defaults).
         init_checkpoint: checkpoint to initialise from (fine-tuning), or ``None``.
+        init_label: how the saved config names ``init_checkpoint`` (its project-relative path).
         validation_fraction: share of episodes held out.
         checkpoint_every: save a resumable checkpoint every this many epochs.
         num_threads: torch intra-op threads in the process running the job.
@@ -67,6 +68,7 @@ class TrainJob:
     settings: LoopSettings
     config: dict[str, Any] | None = None
     init_checkpoint: Path | None = None
+    init_label: str | None = None
     validation_fraction: float = 0.0
     checkpoint_every: int = 10
     num_threads: int = 1
@@ -106,6 +108,7 @@ def run_job(
         job.out_dir,
         config=config,
         init_checkpoint=job.init_checkpoint,
+        init_label=job.init_label,
         validation_fraction=job.validation_fraction,
         checkpoint_every=job.checkpoint_every,
         on_epoch=(lambda record: ticks.put(1)) if ticks is not None else None,

@@ -65,7 +65,9 @@ class LoopSettings:
 @dataclasses.dataclass
 class EpochRecord:
     """Figures of one epoch. ``train_*`` are running figures over the epoch's steps (dropout
-    on, as Keras reports them); ``val_*`` are eval-mode figures on the validation rows."""
+    on, as Keras reports them); ``val_*`` are eval-mode figures on the validation rows.
+    ``seconds`` is wall-clock time, so it is left out of :meth:`as_row` (the ``log.csv`` row):
+    a checkpoint folder's bytes depend on the data, settings and seed only."""
 
     epoch: int
     train_loss: float
@@ -81,7 +83,6 @@ class EpochRecord:
         row["val_loss"] = self.val_loss
         row.update({f"val_{k}": v for k, v in self.val_metrics.items()})
         row["samples"] = self.samples
-        row["seconds"] = self.seconds
         return row
 
 

@@ -1,7 +1,9 @@
 """Train one method on one table into one folder: data prep, the loop, checkpoints, the log.
 
 The output folder is itself a checkpoint (see :mod:`.checkpoint`) plus ``log.csv`` (one row per
-epoch: losses, accuracy or MAE, samples, seconds). Re-running on a folder that holds a resumable
+epoch: losses, accuracy or MAE, samples). Its bytes are a function of the data, the settings
+and the seed: wall-clock time goes to :func:`summary` (the stage's ``run.json``), and the init
+checkpoint is named by ``init_label``, not by where it lies on this machine. Re-running on a folder that holds a resumable
 checkpoint of the same method and settings continues after its last saved epoch.
 """
 
@@ -102,6 +104,7 @@ def train_method(
     checkpoint_every: int = 1,
     resume: bool = True,
     on_epoch: Callable[[EpochRecord], None] | None = None,
+    init_label: str | None = None,
 ) -> RunResult:
     """Train ``method`` on ``table`` and write the checkpoint and log into ``out_dir``.
 
@@ -116,6 +119,9 @@ def train_method(
     training continues after its last saved epoch (``settings.epochs`` may be larger than
     before) and ends with exactly the weights of an uninterrupted run. The caller must pass
     the same data; that is not checked.
+
+    ``init_label`` names ``init_checkpoint`` in the saved config (``extra.initialised_from``),
+    e.g. its project-relative path; default: the checkpoint folder's name.
     """
     out_dir = Path(out_dir)
     spec = get_method(method)
@@ -156,7 +162,7 @@ def train_method(
         "settings": dataclasses.asdict(settings),
         "train_rows": len(train_rows),
         "validation_rows": len(val_rows),
-        "initialised_from": str(init_checkpoint) if init_checkpoint else None,
+        "initialised_from": (init_label or Path(init_checkpoint).name) if init_checkpoint else None,
     }
 
     def after_epoch(record: EpochRecord, opt: torch.optim.Optimizer) -> None:
@@ -207,6 +213,7 @@ def summary(result: RunResult) -> dict:
                 "validation_rows": result.validation_rows,
                 "resumed_from_epoch": result.resumed_from_epoch,
                 "last_epoch": last,
+                "train_seconds": round(sum(r.seconds for r in result.records), 3),
             }
         )
     )
