@@ -78,3 +78,48 @@ def test_pretrain_on_a_corrupt_dataset_is_an_input_error(tmp_path):
         parquet.write_bytes(b"not parquet")
     with pytest.raises(StageInputError, match="planner_train"):
         run_stage(open_training_project(root, "train.methods=[bc]"), "pretrain")
+
+
+def folder_bytes(folder):
+    return {p.relative_to(folder).as_posix(): p.read_bytes() for p in sorted(folder.rglob("*")) if p.is_file()}
+
+
+def test_adding_a_seed_trains_only_the_new_seed(tmp_path):
+    root = make_training_project(tmp_path / "p")
+    one = ("train.methods=[bc, bc_human_only]", "train.seeds=[0]")
+    two = ("train.methods=[bc, bc_human_only]", "train.seeds=[0, 1]")
+    for stage_name in ("pretrain", "finetune"):
+        assert run_stage(open_training_project(root, *one), stage_name).status == "ran"
+    seed0 = {d: folder_bytes(root / d) for d in (
+        "stages/pretrain/simple/bc/seed-0", "stages/finetune/simple/bc/seed-0",
+        "stages/finetune/simple/bc_human_only/seed-0")}
+    for stage_name in ("pretrain", "finetune"):
+        result = run_stage(open_training_project(root, *two), stage_name)
+        assert result.status == "ran" and result.reasons[0] == "params changed: train.seeds"
+        run = json.loads((root / f"stages/{stage_name}/run.json").read_text())
+        expected = ["simple/bc/seed-1"] + (["simple/bc_human_only/seed-1"] if stage_name == "finetune" else [])
+        assert run["units"]["computed"] == expected
+        assert [(r["method"], r["seed"]) for r in run["records"]["runs"]] == [
+            (key.split("/")[1], 1) for key in expected]
+    for folder, files in seed0.items():
+        assert folder_bytes(root / folder) == files, folder
+    assert load_checkpoint(root / "stages/finetune/simple/bc/seed-1", expected_method="bc").method == "bc"
+    # a phase param is part of every unit: all of them train again
+    run_stage(open_training_project(root, *two, "train.pretrain.learning_rate=0.002"), "pretrain")
+    run = json.loads((root / "stages/pretrain/run.json").read_text())
+    assert run["units"] == {"reused": [], "computed": ["simple/bc/seed-0", "simple/bc/seed-1"]}
+
+
+def test_checkpoint_folders_hold_no_wall_clock_or_machine_paths(tmp_path):
+    root = make_training_project(tmp_path / "p")
+    project = open_training_project(root, "train.methods=[bc]", "train.seeds=[0]")
+    run_stage(project, "pretrain")
+    run_stage(project, "finetune")
+    folder = root / "stages/finetune/simple/bc/seed-0"
+    header = (folder / "log.csv").read_text().splitlines()[0].split(",")
+    assert "seconds" not in header
+    config = json.loads((folder / "config.json").read_text())
+    assert config["extra"]["initialised_from"] == "stages/pretrain/simple/bc/seed-0"
+    assert str(root) not in "".join(p.read_text(errors="ignore") for p in folder.iterdir() if p.suffix in (".json", ".csv"))
+    run = json.loads((root / "stages/finetune/run.json").read_text())
+    assert run["records"]["runs"][0]["train_seconds"] >= 0

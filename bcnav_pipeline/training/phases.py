@@ -1,13 +1,14 @@
-"""The two training phases as job lists (what stages ``pretrain`` and ``finetune`` run).
+"""The two training phases as units and job lists (what stages ``pretrain`` and ``finetune`` run).
 
-Pure planning: params in, :class:`~bcnav_pipeline.training.jobs.TrainJob` list out; where
-inputs and outputs really live is decided by the caller's ``resolve_input`` / ``resolve_output``
-(a stage passes ``ctx.input_path`` / ``ctx.output_path``).
+Pure planning: params in, :class:`PhaseUnit` and :class:`~bcnav_pipeline.training.jobs.TrainJob`
+lists out; where inputs and outputs really live is decided by the caller's ``resolve_input`` /
+``resolve_output`` (a stage passes ``ctx.input_path`` / ``ctx.output_path``).
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
+import dataclasses
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -24,6 +25,29 @@ from bcnav_pipeline.training.layout import (
 
 PHASES = (PRETRAIN, FINETUNE)
 SOURCE = {PRETRAIN: "planner", FINETUNE: "human"}
+#: Params keys that only say which units a phase has (suites, methods, seeds): none of them is
+#: part of one unit's result, whose own suite, method and seed are in its key.
+UNIT_ENUMERATING_KEYS = ("suites", "train.methods", "train.seeds")
+
+
+@dataclasses.dataclass(frozen=True)
+class PhaseUnit:
+    """One training run of a phase: project-relative inputs it reads and the folder it writes."""
+
+    suite: str
+    method: str
+    seed: int
+    inputs: tuple[str, ...]
+    output: str
+
+    @property
+    def key(self) -> str:
+        return f"{self.suite}/{self.method}/seed-{self.seed}"
+
+    @property
+    def init_checkpoint(self) -> str | None:
+        """The pretrain checkpoint a fine-tuning run starts from, if any."""
+        return self.inputs[1] if len(self.inputs) > 1 else None
 
 
 def phase_methods(params: Any, phase: str) -> list[str]:
@@ -56,36 +80,49 @@ def phase_inputs(params: Any, phase: str) -> list[str]:
     return paths
 
 
+def phase_units(params: Any, phase: str) -> list[PhaseUnit]:
+    """One unit per (suite, method, seed) of ``phase``: its training data (then, fine-tuning a
+    pretrained method, the pretrain checkpoint of the same seed) and its run folder."""
+    units = []
+    for suite in params.suites:
+        for method in phase_methods(params, phase):
+            spec = get_method(method)
+            data = training_dataset(suite, SOURCE[phase], method)
+            for seed in params.train.seeds:
+                inputs = [data]
+                if phase == FINETUNE and spec.pretrained and spec.init_from:
+                    inputs.append(run_dir(PRETRAIN, suite, spec.init_from, seed))
+                units.append(PhaseUnit(suite, method, seed, tuple(inputs), run_dir(phase, suite, method, seed)))
+    return units
+
+
 def plan_jobs(
     params: Any,
     phase: str,
     resolve_input: Callable[[str], Path],
     resolve_output: Callable[[str], Path],
+    units: Sequence[PhaseUnit] | None = None,
 ) -> list[TrainJob]:
-    """One job per (suite, method, seed) of ``phase``."""
+    """One job per unit of ``phase`` (default: every unit, :func:`phase_units`)."""
     phase_params = getattr(params.train, phase)
     jobs = []
-    for suite in params.suites:
-        for method in phase_methods(params, phase):
-            spec = get_method(method)
-            config_cls = _resolve(spec.config)
-            for seed in params.train.seeds:
-                init = None
-                if phase == FINETUNE and spec.pretrained and spec.init_from:
-                    init = resolve_input(run_dir(PRETRAIN, suite, spec.init_from, seed))
-                jobs.append(
-                    TrainJob(
-                        method=method,
-                        suite=suite,
-                        seed=seed,
-                        data_root=resolve_input(training_dataset(suite, SOURCE[phase], method)),
-                        out_dir=resolve_output(run_dir(phase, suite, method, seed)),
-                        settings=phase_settings(phase_params, method, seed),
-                        config=None if init else config_cls.from_params(params).to_dict(),
-                        init_checkpoint=init,
-                        validation_fraction=phase_params.validation_fraction,
-                        checkpoint_every=params.train.checkpoint_every_epochs,
-                        num_threads=params.train.num_threads,
-                    )
-                )
+    for unit in phase_units(params, phase) if units is None else units:
+        spec = get_method(unit.method)
+        init = unit.init_checkpoint
+        jobs.append(
+            TrainJob(
+                method=unit.method,
+                suite=unit.suite,
+                seed=unit.seed,
+                data_root=resolve_input(unit.inputs[0]),
+                out_dir=resolve_output(unit.output),
+                settings=phase_settings(phase_params, unit.method, unit.seed),
+                config=None if init else _resolve(spec.config).from_params(params).to_dict(),
+                init_checkpoint=resolve_input(init) if init else None,
+                init_label=init,
+                validation_fraction=phase_params.validation_fraction,
+                checkpoint_every=params.train.checkpoint_every_epochs,
+                num_threads=params.train.num_threads,
+            )
+        )
     return jobs
