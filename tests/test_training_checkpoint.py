@@ -46,6 +46,16 @@ def test_checkpoint_files(trained):
     assert stats == policy.stats and set(stats["observation.lidar_stack"]) == {"mean", "std"}
 
 
+def test_saving_the_same_weights_gives_the_same_bytes(trained, tmp_path):
+    _, policy, _ = trained["bc"]
+    files = set()
+    for k in range(8):
+        save_checkpoint(tmp_path / str(k), policy, epochs_done=1)
+        files.add(b"".join((tmp_path / str(k) / name).read_bytes()
+                           for name in ("model.safetensors", "config.json", "stats.json")))
+    assert len(files) == 1
+
+
 @pytest.mark.parametrize("method", ["bc", "pfeiffer", "bojarski"])
 def test_loaded_checkpoint_reproduces_outputs_exactly(trained, method):
     folder, policy, table = trained[method]

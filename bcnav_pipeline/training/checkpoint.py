@@ -60,7 +60,10 @@ def save_checkpoint(
     directory.mkdir(parents=True, exist_ok=True)
     state = {k: v.detach().contiguous().clone() for k, v in policy.model.state_dict().items()}
     tmp = directory / (MODEL_FILE + ".tmp")
-    save_file(state, str(tmp), metadata={"format": FORMAT, "method": policy.method})
+    # One metadata key: safetensors writes metadata in hash-map order, which differs from one
+    # save to the next, so two keys would make identical weights differ in bytes.
+    metadata = {"bcnav": json.dumps({"format": FORMAT, "method": policy.method}, sort_keys=True)}
+    save_file(state, str(tmp), metadata=metadata)
     os.replace(tmp, directory / MODEL_FILE)
     _atomic_write_json(directory / STATS_FILE, policy.stats)
     _atomic_write_json(
