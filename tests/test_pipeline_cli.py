@@ -123,9 +123,11 @@ def test_status_shows_the_last_failure_until_a_run_succeeds(fake_project):
 @pytest.mark.parametrize(
     "modules, message",
     [("no_such_stage_module", "cannot import stage module no_such_stage_module"),
-     ("json", "stage module json defines neither STAGE nor STAGES")],
+     ("json", "stage module json defines neither STAGE nor STAGES"),
+     ("broken_stage", "broken_stage.py:2: stage module broken_stage is not valid Python")],
 )
 def test_a_bad_stage_module_exits_2_with_one_line(fake_project, modules, message):
+    (fake_project / "broken_stage.py").write_text("import json\ndef run(ctx) -> None\n")
     out = bcnav(fake_project, "stage", "status", env={"BCNAV_STAGE_MODULES": modules})
     assert out.returncode == 2
     assert message in out.stderr and "Traceback" not in out.stderr

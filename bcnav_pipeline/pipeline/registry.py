@@ -23,8 +23,14 @@ class Registry:
         for module_name in module_names:
             try:
                 module = importlib.import_module(module_name)
-            except (ImportError, SyntaxError) as exc:
+            except ModuleNotFoundError as exc:
+                if exc.name is None or not module_name.startswith(exc.name):
+                    raise  # a module the stage imports is missing: a broken install, not bad input
                 raise StageModuleError(f"cannot import stage module {module_name}: {exc}") from None
+            except SyntaxError as exc:
+                raise StageModuleError(
+                    f"{exc.filename}:{exc.lineno}: stage module {module_name} is not valid Python: {exc.msg}"
+                ) from None
             found = getattr(module, "STAGES", None) or [getattr(module, "STAGE", None)]
             if not found or found[0] is None:
                 raise StageModuleError(f"stage module {module_name} defines neither STAGE nor STAGES")

@@ -14,6 +14,19 @@ the :class:`UnitLedger` here keeps the books:
   have the stored content: they are carried (hard links, else copies) into the run's temporary
   output area, so the atomic swap and the keep-everything-on-failure rule hold as for outputs
   the run computed.
+
+A stage with one unit per seed, say::
+
+    shared = ctx.params_slice(exclude=["train.seeds"])        # keys that only enumerate units
+    for seed in ctx.params.train.seeds:
+        rel = f"stages/mystage/seed-{seed}"                   # a declared output, or inside one
+        fingerprint = {"params": shared, "inputs": {src: ctx.input_hash(src) for src in sources(seed)}}
+        if not ctx.reuse(f"seed-{seed}", fingerprint, [rel]):
+            compute(seed, into=ctx.output_path(rel))
+
+A reused unit's outputs are readable at ``ctx.output_path(rel)`` like computed ones, so a stage
+whose declared output is one table over all units (``trials.parquet``) can keep one part file
+per unit inside a declared output folder and build the table from all parts at the end.
 """
 
 from __future__ import annotations
