@@ -89,6 +89,14 @@ def test_missing_output_is_detected(fake_project):
     assert reasons(project(fake_project))["total"] == [f"output missing: {TOTAL}"]
 
 
+def test_an_unreadable_fingerprint_makes_the_stage_stale_and_a_run_repairs_it(fake_project):
+    run_all(project(fake_project))
+    (fake_project / "stages/numbers/fingerprint.json").write_text("{not json")
+    assert reasons(project(fake_project))["numbers"] == ["fingerprint.json unreadable"]
+    assert [r.status for r in run_all(project(fake_project))] == ["ran", "ran"]
+    assert reasons(project(fake_project))["numbers"] == []
+
+
 def test_never_run(fake_project):
     assert reasons(project(fake_project)) == {"numbers": ["never run"], "total": ["never run", "upstream stale: numbers"]}
 

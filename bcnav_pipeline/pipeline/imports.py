@@ -85,8 +85,7 @@ class CodeGraph:
 
     def code_files(self, module_name: str) -> list[Path]:
         """The code files of stage module ``module_name`` (the rule in the module docstring)."""
-        inside = self.find(module_name)
-        root = inside or _outside_module(module_name)
+        root = self.find(module_name) or _outside_module(module_name)
         seen: dict[str, _Module] = {}
         pending = [root, *(m for m in self._reached(module_name)[1:] if not self._is_machinery(m.name))]
         while pending:

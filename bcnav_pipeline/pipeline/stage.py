@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import functools
 from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -78,10 +79,15 @@ class Stage:
 
 def path_covers(output: str, input_path: str) -> bool:
     """True when one of the two project-relative paths is the other or a folder holding it."""
-    out, inp = Path(output), Path(input_path)
-    return out == inp or out in inp.parents or inp in out.parents
+    return path_within(input_path, output) or path_within(output, input_path)
 
 
 def path_within(path: str, declared: str) -> bool:
     """True when ``path`` is ``declared`` or lies inside the folder ``declared``."""
-    return Path(path) == Path(declared) or Path(declared) in Path(path).parents
+    path, declared = _normal(path), _normal(declared)
+    return path == declared or path.startswith(declared + "/")
+
+
+@functools.lru_cache(maxsize=8192)
+def _normal(path: str) -> str:
+    return Path(path).as_posix()

@@ -31,7 +31,8 @@ def stale_reasons(project: Project, stage: Stage, current: dict[str, Any] | None
     when the caller has already computed it (hashing inputs is the expensive part)."""
     stored = project.stored_fingerprint(stage.name)
     if stored is None:
-        return ["never run"]
+        path = project.fingerprint_path(stage.name)
+        return [f"{path.name} unreadable"] if path.exists() else ["never run"]
     reasons = []
     current = current or stage_fingerprint(project, stage)
     changed = _changed_keys(current["params"], stored.get("params"))
