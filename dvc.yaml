@@ -51,6 +51,7 @@ stages:
     - bcnav_pipeline/worlds/geometry.py
     - bcnav_pipeline/worlds/loader.py
     - bcnav_pipeline/worlds/model.py
+    - bcnav_pipeline/worlds/validation.py
     params:
     - suites
     - sim
@@ -82,6 +83,7 @@ stages:
     - bcnav_pipeline/data/validate.py
     - bcnav_pipeline/data/writer.py
     - bcnav_pipeline/demos/__init__.py
+    - bcnav_pipeline/demos/berth.py
     - bcnav_pipeline/demos/ingest.py
     - bcnav_pipeline/demos/jobs.py
     - bcnav_pipeline/demos/layout.py
@@ -92,6 +94,8 @@ stages:
     - bcnav_pipeline/demos/scripted.py
     - bcnav_pipeline/demos/suite.py
     - bcnav_pipeline/demos/validate.py
+    - bcnav_pipeline/evaluation/__init__.py
+    - bcnav_pipeline/evaluation/metrics.py
     - bcnav_pipeline/features.py
     - bcnav_pipeline/nav/__init__.py
     - bcnav_pipeline/nav/costmap.py
@@ -121,6 +125,7 @@ stages:
     - bcnav_pipeline/worlds/geometry.py
     - bcnav_pipeline/worlds/loader.py
     - bcnav_pipeline/worlds/model.py
+    - bcnav_pipeline/worlds/validation.py
     params:
     - suites
     - sim
@@ -163,6 +168,15 @@ stages:
     - bcnav_pipeline/transforms/augment.py
     - bcnav_pipeline/transforms/episodes.py
     - bcnav_pipeline/transforms/segment.py
+    - bcnav_pipeline/worlds/__init__.py
+    - bcnav_pipeline/worlds/builtin/simple_test.yaml
+    - bcnav_pipeline/worlds/builtin/simple_train.yaml
+    - bcnav_pipeline/worlds/builtin/urban_test.yaml
+    - bcnav_pipeline/worlds/builtin/urban_train.yaml
+    - bcnav_pipeline/worlds/geometry.py
+    - bcnav_pipeline/worlds/loader.py
+    - bcnav_pipeline/worlds/model.py
+    - bcnav_pipeline/worlds/validation.py
     params:
     - suites
     - segment
@@ -203,6 +217,15 @@ stages:
     - bcnav_pipeline/transforms/augment.py
     - bcnav_pipeline/transforms/episodes.py
     - bcnav_pipeline/transforms/segment.py
+    - bcnav_pipeline/worlds/__init__.py
+    - bcnav_pipeline/worlds/builtin/simple_test.yaml
+    - bcnav_pipeline/worlds/builtin/simple_train.yaml
+    - bcnav_pipeline/worlds/builtin/urban_test.yaml
+    - bcnav_pipeline/worlds/builtin/urban_train.yaml
+    - bcnav_pipeline/worlds/geometry.py
+    - bcnav_pipeline/worlds/loader.py
+    - bcnav_pipeline/worlds/model.py
+    - bcnav_pipeline/worlds/validation.py
     params:
     - suites
     - augment
@@ -273,6 +296,15 @@ stages:
     - bcnav_pipeline/training/phases.py
     - bcnav_pipeline/training/runner.py
     - bcnav_pipeline/training/stage_run.py
+    - bcnav_pipeline/worlds/__init__.py
+    - bcnav_pipeline/worlds/builtin/simple_test.yaml
+    - bcnav_pipeline/worlds/builtin/simple_train.yaml
+    - bcnav_pipeline/worlds/builtin/urban_test.yaml
+    - bcnav_pipeline/worlds/builtin/urban_train.yaml
+    - bcnav_pipeline/worlds/geometry.py
+    - bcnav_pipeline/worlds/loader.py
+    - bcnav_pipeline/worlds/model.py
+    - bcnav_pipeline/worlds/validation.py
     params:
     - suites
     - train.methods
@@ -285,24 +317,48 @@ stages:
     - sim.robot
     outs:
     - stages/pretrain/simple/bc/seed-0
+    - stages/pretrain/simple/bc/seed-1
+    - stages/pretrain/simple/bc/seed-2
     - stages/pretrain/simple/bojarski/seed-0
+    - stages/pretrain/simple/bojarski/seed-1
+    - stages/pretrain/simple/bojarski/seed-2
     - stages/pretrain/simple/pfeiffer/seed-0
+    - stages/pretrain/simple/pfeiffer/seed-1
+    - stages/pretrain/simple/pfeiffer/seed-2
     - stages/pretrain/urban/bc/seed-0
+    - stages/pretrain/urban/bc/seed-1
+    - stages/pretrain/urban/bc/seed-2
     - stages/pretrain/urban/bojarski/seed-0
+    - stages/pretrain/urban/bojarski/seed-1
+    - stages/pretrain/urban/bojarski/seed-2
     - stages/pretrain/urban/pfeiffer/seed-0
+    - stages/pretrain/urban/pfeiffer/seed-1
+    - stages/pretrain/urban/pfeiffer/seed-2
   finetune:
     cmd: bcnav stage run finetune --force
     deps:
     - datasets/simple/human_train
     - stages/pretrain/simple/bc/seed-0
+    - stages/pretrain/simple/bc/seed-1
+    - stages/pretrain/simple/bc/seed-2
     - datasets/simple/human_raw
     - stages/pretrain/simple/bojarski/seed-0
+    - stages/pretrain/simple/bojarski/seed-1
+    - stages/pretrain/simple/bojarski/seed-2
     - stages/pretrain/simple/pfeiffer/seed-0
+    - stages/pretrain/simple/pfeiffer/seed-1
+    - stages/pretrain/simple/pfeiffer/seed-2
     - datasets/urban/human_train
     - stages/pretrain/urban/bc/seed-0
+    - stages/pretrain/urban/bc/seed-1
+    - stages/pretrain/urban/bc/seed-2
     - datasets/urban/human_raw
     - stages/pretrain/urban/bojarski/seed-0
+    - stages/pretrain/urban/bojarski/seed-1
+    - stages/pretrain/urban/bojarski/seed-2
     - stages/pretrain/urban/pfeiffer/seed-0
+    - stages/pretrain/urban/pfeiffer/seed-1
+    - stages/pretrain/urban/pfeiffer/seed-2
     - bcnav_pipeline/__init__.py
     - bcnav_pipeline/config.py
     - bcnav_pipeline/constants.py
@@ -355,6 +411,15 @@ stages:
     - bcnav_pipeline/training/phases.py
     - bcnav_pipeline/training/runner.py
     - bcnav_pipeline/training/stage_run.py
+    - bcnav_pipeline/worlds/__init__.py
+    - bcnav_pipeline/worlds/builtin/simple_test.yaml
+    - bcnav_pipeline/worlds/builtin/simple_train.yaml
+    - bcnav_pipeline/worlds/builtin/urban_test.yaml
+    - bcnav_pipeline/worlds/builtin/urban_train.yaml
+    - bcnav_pipeline/worlds/geometry.py
+    - bcnav_pipeline/worlds/loader.py
+    - bcnav_pipeline/worlds/model.py
+    - bcnav_pipeline/worlds/validation.py
     params:
     - suites
     - train.methods
@@ -367,28 +432,64 @@ stages:
     - sim.robot
     outs:
     - stages/finetune/simple/bc/seed-0
+    - stages/finetune/simple/bc/seed-1
+    - stages/finetune/simple/bc/seed-2
     - stages/finetune/simple/bojarski/seed-0
+    - stages/finetune/simple/bojarski/seed-1
+    - stages/finetune/simple/bojarski/seed-2
     - stages/finetune/simple/pfeiffer/seed-0
+    - stages/finetune/simple/pfeiffer/seed-1
+    - stages/finetune/simple/pfeiffer/seed-2
     - stages/finetune/simple/bc_human_only/seed-0
+    - stages/finetune/simple/bc_human_only/seed-1
+    - stages/finetune/simple/bc_human_only/seed-2
     - stages/finetune/urban/bc/seed-0
+    - stages/finetune/urban/bc/seed-1
+    - stages/finetune/urban/bc/seed-2
     - stages/finetune/urban/bojarski/seed-0
+    - stages/finetune/urban/bojarski/seed-1
+    - stages/finetune/urban/bojarski/seed-2
     - stages/finetune/urban/pfeiffer/seed-0
+    - stages/finetune/urban/pfeiffer/seed-1
+    - stages/finetune/urban/pfeiffer/seed-2
     - stages/finetune/urban/bc_human_only/seed-0
+    - stages/finetune/urban/bc_human_only/seed-1
+    - stages/finetune/urban/bc_human_only/seed-2
   evaluate:
     cmd: bcnav stage run evaluate --force
     deps:
     - datasets/simple/human_eval_raw
     - stages/finetune/simple/bc/seed-0
+    - stages/finetune/simple/bc/seed-1
+    - stages/finetune/simple/bc/seed-2
     - stages/finetune/simple/bojarski/seed-0
+    - stages/finetune/simple/bojarski/seed-1
+    - stages/finetune/simple/bojarski/seed-2
     - stages/finetune/simple/pfeiffer/seed-0
+    - stages/finetune/simple/pfeiffer/seed-1
+    - stages/finetune/simple/pfeiffer/seed-2
     - stages/pretrain/simple/bc/seed-0
+    - stages/pretrain/simple/bc/seed-1
+    - stages/pretrain/simple/bc/seed-2
     - stages/finetune/simple/bc_human_only/seed-0
+    - stages/finetune/simple/bc_human_only/seed-1
+    - stages/finetune/simple/bc_human_only/seed-2
     - datasets/urban/human_eval_raw
     - stages/finetune/urban/bc/seed-0
+    - stages/finetune/urban/bc/seed-1
+    - stages/finetune/urban/bc/seed-2
     - stages/finetune/urban/bojarski/seed-0
+    - stages/finetune/urban/bojarski/seed-1
+    - stages/finetune/urban/bojarski/seed-2
     - stages/finetune/urban/pfeiffer/seed-0
+    - stages/finetune/urban/pfeiffer/seed-1
+    - stages/finetune/urban/pfeiffer/seed-2
     - stages/pretrain/urban/bc/seed-0
+    - stages/pretrain/urban/bc/seed-1
+    - stages/pretrain/urban/bc/seed-2
     - stages/finetune/urban/bc_human_only/seed-0
+    - stages/finetune/urban/bc_human_only/seed-1
+    - stages/finetune/urban/bc_human_only/seed-2
     - bcnav_pipeline/__init__.py
     - bcnav_pipeline/actions.py
     - bcnav_pipeline/config.py
@@ -408,6 +509,7 @@ stages:
     - bcnav_pipeline/demos/__init__.py
     - bcnav_pipeline/demos/planner.py
     - bcnav_pipeline/evaluation/__init__.py
+    - bcnav_pipeline/evaluation/clearance.py
     - bcnav_pipeline/evaluation/compiled_drive.py
     - bcnav_pipeline/evaluation/controllers.py
     - bcnav_pipeline/evaluation/episodes.py
@@ -454,6 +556,8 @@ stages:
     - bcnav_pipeline/policies/registry.py
     - bcnav_pipeline/report/__init__.py
     - bcnav_pipeline/report/loaders.py
+    - bcnav_pipeline/report/templates/report.css
+    - bcnav_pipeline/report/templates/report.html.jinja
     - bcnav_pipeline/sim/__init__.py
     - bcnav_pipeline/sim/kinematic.py
     - bcnav_pipeline/sim/robot.py
@@ -479,6 +583,7 @@ stages:
     - bcnav_pipeline/worlds/geometry.py
     - bcnav_pipeline/worlds/loader.py
     - bcnav_pipeline/worlds/model.py
+    - bcnav_pipeline/worlds/validation.py
     params:
     - suites
     - sim
@@ -516,6 +621,10 @@ stages:
     - bcnav_pipeline/data/validate.py
     - bcnav_pipeline/data/writer.py
     - bcnav_pipeline/evaluation/__init__.py
+    - bcnav_pipeline/evaluation/claims.py
+    - bcnav_pipeline/evaluation/clearance.py
+    - bcnav_pipeline/evaluation/comparisons.py
+    - bcnav_pipeline/evaluation/human_reference.py
     - bcnav_pipeline/evaluation/methods.py
     - bcnav_pipeline/evaluation/metrics.py
     - bcnav_pipeline/evaluation/summary.py
@@ -525,6 +634,8 @@ stages:
     - bcnav_pipeline/report/figures.py
     - bcnav_pipeline/report/html.py
     - bcnav_pipeline/report/loaders.py
+    - bcnav_pipeline/report/templates/report.css
+    - bcnav_pipeline/report/templates/report.html.jinja
     - bcnav_pipeline/stages/report.py
     - bcnav_pipeline/viz/__init__.py
     - bcnav_pipeline/viz/maps.py
@@ -536,6 +647,7 @@ stages:
     - bcnav_pipeline/worlds/geometry.py
     - bcnav_pipeline/worlds/loader.py
     - bcnav_pipeline/worlds/model.py
+    - bcnav_pipeline/worlds/validation.py
     params:
     - suites
     - report
