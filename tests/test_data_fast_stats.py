@@ -1,15 +1,12 @@
-"""fast_episode_stats / fold_episode_stats against LeRobot's own statistics, bit for bit
+"""fast_episode_stats against LeRobot's own compute_episode_stats, bit for bit
 (bcnav_pipeline.data.fast_stats)."""
 
 from __future__ import annotations
 
-import functools
-import json
-
 import numpy as np
 import pytest
 
-from bcnav_pipeline.data.fast_stats import _Edges, fast_episode_stats, fold_episode_stats
+from bcnav_pipeline.data.fast_stats import LinspaceRows, fast_episode_stats
 from bcnav_pipeline.data.stats import episode_stats
 
 LENGTHS = (1, 2, 3, 5, 10, 99, 100, 101, 259, 4001)
@@ -80,33 +77,6 @@ def test_a_rollout_episode_matches_lerobot_bit_for_bit(num_frames):
     _assert_identical(episode_stats(episode, features), fast_episode_stats(episode, features))
 
 
-def test_fold_matches_lerobots_running_aggregate_stats():
-    from lerobot.datasets.compute_stats import aggregate_stats
-
-    rng = np.random.default_rng(3)
-    per_episode = []
-    for index in range(60):
-        num_frames = 1 if index % 10 == 0 else int(rng.integers(2, 300))  # one-frame: int64 min/max
-        episode = {
-            "index": np.arange(num_frames) + 1000 * index,
-            "timestamp": (np.arange(num_frames) / 10).astype(np.float32),
-            "observation.state": (rng.normal(0.0, 100.0, (num_frames, 3))).astype(np.float32),
-            "stack": rng.uniform(0.0, 10.0, (num_frames, 2, 4)).astype(np.float32),
-        }
-        per_episode.append(fast_episode_stats(episode, {k: _feature(v) for k, v in episode.items()}))
-
-    for count in (1, 2, 3, len(per_episode)):
-        expected = functools.reduce(lambda running, ep: aggregate_stats([running, ep]), per_episode[:count])
-        got = fold_episode_stats(per_episode[:count])
-        assert set(got) == set(expected)
-        for key in expected:
-            assert list(got[key]) == list(expected[key])
-            for name, value in expected[key].items():
-                assert got[key][name].dtype == value.dtype, (count, key, name)
-                assert got[key][name].shape == value.shape, (count, key, name)
-                assert json.dumps(got[key][name].tolist()) == json.dumps(value.tolist()), (count, key, name)
-
-
 @pytest.mark.parametrize("dtype", [np.float32, np.float64])
 def test_edges_are_numpys_linspace_rows(dtype):
     rng = np.random.default_rng(11)
@@ -116,7 +86,7 @@ def test_edges_are_numpys_linspace_rows(dtype):
         high[0] = low[0]  # zero width: a zero step for float32
         start, stop = low - 1e-10, high + 1e-10
         expected = np.stack([np.linspace(a, b, 5001) for a, b in zip(start, stop, strict=True)])
-        edges = _Edges(start, stop, 5001)
+        edges = LinspaceRows(start, stop, 5001)
         got = edges.at(np.broadcast_to(np.arange(5001), (4, 5001)))
         assert got.dtype == expected.dtype and got.tobytes() == expected.tobytes(), trial
         probes = (low[:, None] + (high - low)[:, None] * rng.uniform(0.0, 1.0, (4, 6))).astype(dtype)

@@ -176,17 +176,6 @@ def test_content_hash_is_stable_and_sensitive(tmp_path):
     assert dataset_content_hash(tmp_path / "d") != dataset_content_hash(tmp_path / "a")
 
 
-def test_fast_path_writes_the_same_content_as_lerobots_plain_path(tmp_path):
-    features = KIND_FEATURES["train"]()
-    episodes = make_episodes("train", 2, num_frames=3)
-    write_dataset(tmp_path / "fast", "bcnav/x", 10, features, episodes)
-    write_dataset(tmp_path / "plain", "bcnav/x", 10, features, episodes, fast_path=False)
-    assert dataset_content_hash(tmp_path / "fast") == dataset_content_hash(tmp_path / "plain")
-    fast_stats = json.loads((tmp_path / "fast" / "meta" / "stats.json").read_text())
-    plain_stats = json.loads((tmp_path / "plain" / "meta" / "stats.json").read_text())
-    assert fast_stats == plain_stats
-
-
 def test_read_episodes_selects_episodes_and_keys(tmp_path):
     root = make_dataset(tmp_path / "ds", kind="raw", num_episodes=3, num_frames=2)
     picked = read_episodes(root, episodes=[2], keys=[OBS_STATE])

@@ -8,6 +8,7 @@ Public API::
     Episode(frames, metadata, task=None)             frames[key]: (T, *shape) arrays
     EpisodeMetadata(world, task_id, start, goal, seed, source, extra={})
     write_dataset(root, repo_id, fps, features, episodes, provenance=None) -> DatasetSummary
+                                                     (UntestedLeRobotError on an untested lerobot)
     read_episodes(root, episodes=None, keys=None) -> list[Episode]
     read_episode_records(root) -> list[EpisodeRecord]      metadata only, no frames
     read_features(root) / read_info(root) / read_provenance(root)
@@ -36,7 +37,7 @@ from .reader import (
 )
 from .stats import check_stats, recompute_stats
 from .validate import validate_dataset
-from .writer import DatasetSummary, write_dataset
+from .writer import DatasetSummary, UntestedLeRobotError, write_dataset
 
 __all__ = [
     "FEATURE_UNITS",
@@ -44,6 +45,7 @@ __all__ = [
     "Episode",
     "EpisodeMetadata",
     "EpisodeRecord",
+    "UntestedLeRobotError",
     "check_episode",
     "check_stats",
     "dataset_content_hash",

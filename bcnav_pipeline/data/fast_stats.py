@@ -1,19 +1,30 @@
-"""Per-episode statistics bit-for-bit equal to LeRobot's, without LeRobot's histograms.
+"""Per-episode statistics bit-for-bit equal to LeRobot's ``compute_episode_stats``, faster.
 
 LeRobot 0.6.1 (``compute_stats.RunningQuantileStats``) estimates an episode's quantiles from a
-5,000-bin histogram per feature dimension: ``np.histogram`` over ``np.linspace(min - 1e-10,
-max + 1e-10, 5001)``, a ``cumsum`` and a linear interpolation inside the bin where the
-cumulative count reaches ``q * count``. For a rollout episode (10 dimensions over 7 columns)
-that is ~3 ms, the largest share of writing many short episodes once LeRobot's other
-per-episode costs are gone. The histogram is only ever read at the bins around each quantile,
-and every count it holds is ``#{values < edge}``, so the same counts come from comparisons
-with the sorted column at those few edges, for all columns of an episode in one pass. All
-arithmetic that produces a reported value (means, bin edges, the interpolation) is the same
-numpy expression on the same dtypes as LeRobot's, so the results are identical, not just
-close (``tests/test_data_fast_stats.py`` compares them bit for bit).
+5,000-bin histogram per feature *dimension*, in a Python loop: ``np.linspace(min - 1e-10,
+max + 1e-10, 5001)``, ``np.histogram``, and per quantile a ``cumsum`` and a linear
+interpolation inside the bin where the cumulative count reaches ``t = q * count``. bcnav's
+features have up to ~300 dimensions (72-beam lidar and semantic vectors, stacked), so this
+loop dominates writing a dataset (``bcnav bench data`` times it beside the whole write). Here
+all dimensions of an episode go through one vectorised pass, and the result is the same, not
+just close, because:
 
-Columns this module does not reproduce itself (one-frame episodes, images, strings) go to
-:func:`bcnav_pipeline.data.stats.episode_stats`, i.e. to LeRobot.
+* min, max, mean, mean of squares and std are the expressions ``update`` and
+  ``get_statistics`` evaluate on a fresh instance, on the same array, in the same dtypes;
+* the edges are ``np.linspace``'s own arithmetic per row (:class:`LinspaceRows`), from bounds
+  rounded as LeRobot rounds them (numpy 2 promotion: a float32 minimum stays float32);
+* with explicit edges ``np.histogram`` counts by ``searchsorted``, so ``cumsum[j]`` is
+  ``#{v < edges[j + 1]}`` (all ``n`` values for the last, closed bin), and the first bin with
+  ``cumsum[j] >= t`` is the bin holding the ``ceil(t)``-th smallest value: it is found from
+  the sorted column, and its two counts by comparing the column with its two edges;
+* the interpolation is LeRobot's expression on the same dtypes (float32 edges, float64
+  counts), and the quantile array gets the dtype ``np.array`` gives LeRobot's list of scalars.
+
+The argument holds for numpy 2.0-2.2, which lerobot 0.6.1 requires, and the writer runs only
+with the lerobot it was tested with (:data:`bcnav_pipeline.data.writer.TESTED_LEROBOT_VERSIONS`);
+``tests/test_data_fast_stats.py`` compares the two bit for bit on awkward columns (constant,
+ties, signed zeros, large offsets, integers, stacks, 1 to 4,001 frames). One-frame episodes,
+images and strings go to :func:`bcnav_pipeline.data.stats.episode_stats`, i.e. to LeRobot.
 """
 
 from __future__ import annotations
@@ -116,7 +127,7 @@ def _quantiles(batch: np.ndarray, low: np.ndarray, high: np.ndarray) -> tuple[np
     """
     num_rows, num_bins = batch.shape[0], QUANTILE_BINS
     ordered = np.sort(batch, axis=0)
-    edges = _Edges(low - QUANTILE_EDGE_PADDING, high + QUANTILE_EDGE_PADDING, num_bins + 1)
+    edges = LinspaceRows(low - QUANTILE_EDGE_PADDING, high + QUANTILE_EDGE_PADDING, num_bins + 1)
     targets = np.array([q * num_rows for q in QUANTILES])
     ranks = np.array([math.ceil(q * num_rows) for q in QUANTILES])
     reaching = ordered[ranks - 1].T  # (D, Q): the value whose bin reaches each target
@@ -135,7 +146,7 @@ def _quantiles(batch: np.ndarray, low: np.ndarray, high: np.ndarray) -> tuple[np
     return np.where(is_edge, edge_value, interpolated).astype(np.float64), is_edge
 
 
-class _Edges:
+class LinspaceRows:
     """Rows of ``np.linspace(start[d], stop[d], num)``, bit for bit, evaluated only where asked.
 
     numpy's ``linspace`` computes ``arange(num) * step + start`` (``step = (stop - start) /
@@ -186,90 +197,3 @@ def _quantile_array(values: np.ndarray, is_edge: np.ndarray, edge_dtype: np.dtyp
     if is_edge.all():
         return values.astype(edge_dtype)
     return values.copy()
-
-
-def fold_episode_stats(
-    per_episode: list[dict[str, dict[str, np.ndarray]]],
-) -> dict[str, dict[str, np.ndarray]]:
-    """The dataset statistics LeRobot's writer ends with, bit for bit.
-
-    ``LeRobotDatasetMetadata.save_episode`` folds every episode into its running statistics
-    with ``aggregate_stats([running, episode])``, ~2 ms per episode. Every step of
-    ``aggregate_feature_stats`` is elementwise over a feature's dimensions (the count
-    broadcasts), so all features are folded at once here as one flat float64 vector per
-    statistic, with the same expressions in the same order. Needs the same features and
-    statistics in every episode (true for one dataset).
-    """
-    first = per_episode[0]
-    if len(per_episode) == 1:
-        return first
-    keys = list(first)
-    quantile_names = [n for n in first[keys[0]] if n.startswith("q") and n[1:].isdigit()]
-    sizes = [first[key]["mean"].size for key in keys]
-
-    def flat(stats: dict[str, dict[str, np.ndarray]], name: str) -> np.ndarray:
-        return np.concatenate([np.asarray(stats[key][name], dtype=np.float64).reshape(-1) for key in keys])
-
-    def flat_variance(stats: dict[str, dict[str, np.ndarray]]) -> np.ndarray:
-        # std ** 2 in the statistic's own dtype (float32 for float32 features), as LeRobot does
-        return np.concatenate([(stats[key]["std"] ** 2).astype(np.float64).reshape(-1) for key in keys])
-
-    def flat_count(stats: dict[str, dict[str, np.ndarray]]) -> np.ndarray:
-        return np.repeat(np.concatenate([stats[key]["count"] for key in keys]), sizes)
-
-    running = {name: flat(first, name) for name in ("min", "max", "mean", *quantile_names)}
-    running_variance, running_count = flat_variance(first), flat_count(first)
-    for stats in per_episode[1:]:
-        count = flat_count(stats)
-        total = running_count + count
-        mean = flat(stats, "mean")
-        total_mean = (running["mean"] * running_count + mean * count) / total
-        total_variance = (
-            (running_variance + (running["mean"] - total_mean) ** 2) * running_count
-            + (flat_variance(stats) + (mean - total_mean) ** 2) * count
-        ) / total
-        running["min"] = np.minimum(running["min"], flat(stats, "min"))
-        running["max"] = np.maximum(running["max"], flat(stats, "max"))
-        for name in quantile_names:
-            running[name] = (running[name] * running_count + flat(stats, name) * count) / total
-        running["mean"] = total_mean
-        running_variance = np.sqrt(total_variance) ** 2  # LeRobot keeps the std, not the variance
-        running_count = total
-    std = np.sqrt(total_variance)
-    # np.stack in aggregate_stats promotes min/max to the common dtype of every episode's
-    # (int64 from a one-frame episode of an integer feature, else float32 or float64)
-    extreme_dtypes = {
-        key: np.result_type(*{s[key][name].dtype for s in per_episode for name in ("min", "max")})
-        for key in keys
-    }
-    return _unflatten(first, keys, sizes, running, std, running_count, quantile_names, extreme_dtypes)
-
-
-def _unflatten(
-    first: dict[str, dict[str, np.ndarray]],
-    keys: list[str],
-    sizes: list[int],
-    running: dict[str, np.ndarray],
-    std: np.ndarray,
-    count: np.ndarray,
-    quantile_names: list[str],
-    extreme_dtypes: dict[str, np.dtype],
-) -> dict[str, dict[str, np.ndarray]]:
-    """Per-feature arrays in LeRobot's shapes, dtypes and key order (min, max, mean, std,
-    count, q..)."""
-    out: dict[str, dict[str, np.ndarray]] = {}
-    start = 0
-    for key, size in zip(keys, sizes, strict=True):
-        part = slice(start, start + size)
-        shape = first[key]["mean"].shape
-        out[key] = {
-            "min": running["min"][part].astype(extreme_dtypes[key]).reshape(shape),
-            "max": running["max"][part].astype(extreme_dtypes[key]).reshape(shape),
-            "mean": running["mean"][part].reshape(shape),
-            "std": std[part].reshape(shape),
-            "count": count[start : start + 1].copy(),
-        }
-        for name in quantile_names:
-            out[key][name] = running[name][part].reshape(shape)
-        start += size
-    return out

@@ -1,16 +1,27 @@
-"""Write episodes as a LeRobot v3.0 dataset with the real ``lerobot`` library.
+"""Write episodes as a LeRobot v3.0 dataset through LeRobot's public building blocks.
 
-Two writers produce the same dataset (same content hash, same ``stats.json``):
+LeRobot's recorder (``LeRobotDataset.add_frame`` / ``save_episode``) validates every frame in
+Python, looks the task up once per frame, encodes each episode row by row through
+``datasets`` and rewrites ``info.json`` and ``stats.json`` after every episode: too slow for
+thousands of short episodes (one per evaluation trial). :func:`write_dataset` writes the same
+dataset from whole episodes instead, with LeRobot's own parts:
 
-* ``"batched"`` (default): :func:`bcnav_pipeline.data.batched_writer.write_batched` drives
-  LeRobot's ``LeRobotDatasetMetadata`` itself and writes the frame files the way LeRobot's
-  ``DatasetWriter`` does, without LeRobot's per-episode overheads (~10x faster for thousands
-  of short episodes, e.g. one per evaluation trial: ``python -m bcnav_pipeline.benchmarks.data``).
-* ``"lerobot"``: every episode is handed to ``LeRobotDataset.save_episode(episode_data=...)``
-  as a complete, pre-validated episode buffer (what ``add_frame`` would have accumulated), so
-  the per-frame Python loop and its per-frame validation are skipped; LeRobot writes the
-  parquet files, the per-episode table, ``tasks.parquet``, ``info.json`` and ``stats.json``.
-  It is the reference the batched writer is tested against.
+* ``LeRobotDatasetMetadata.create`` makes the folder and ``info.json`` (features, paths, file
+  sizes); ``save_episode_tasks`` / ``get_task_index`` keep ``meta/tasks.parquet``;
+* each episode's statistics are ``compute_episode_stats``'s, bit for bit, computed in one
+  vectorised pass (:func:`bcnav_pipeline.data.fast_stats.fast_episode_stats`; LeRobot loops
+  over every feature dimension, the larger part of a write of bcnav's 72-beam features), and a
+  one-frame episode's 2-D features are reduced like a longer episode's
+  (:func:`bcnav_pipeline.data.stats.episode_stats`); ``aggregate_stats`` folds them episode by
+  episode, as the recorder does; ``write_info`` and ``write_stats`` write both files once;
+* :mod:`bcnav_pipeline.data.frame_files` writes the frame parquet files and
+  :mod:`bcnav_pipeline.data.episode_table` the per-episode table the way the recorder lays
+  them out, plus bcnav's ``bcnav/*`` episode-metadata columns.
+
+Nothing of LeRobot is patched. Because the file layout is LeRobot's, not an API, the writer
+refuses a ``lerobot`` version it was not tested with (:data:`TESTED_LEROBOT_VERSIONS`);
+``tests/test_data_writer_oracle.py`` checks that ``LeRobotDataset`` reads back the same frames
+and statistics as from LeRobot's own recorder.
 
 Example::
 
@@ -20,43 +31,35 @@ Example::
 
 from __future__ import annotations
 
-import contextlib
 import json
 import logging
 import shutil
 import time
 from collections import Counter
-from collections.abc import Iterable, Iterator
+from collections.abc import Iterable
 from dataclasses import dataclass, field
 from datetime import UTC, datetime
+from importlib import metadata as package_metadata
 from pathlib import Path
 from typing import Any
-from unittest import mock
 
 import numpy as np
-import pyarrow as pa
-import pyarrow.parquet as pq
 
-from .batched_writer import write_batched
 from .episode import LEROBOT_DEFAULT_KEYS, Episode, check_episode, task_string
+from .episode_table import EpisodeTable
+from .fast_stats import fast_episode_stats
 from .features import FeatureSpec, normalize_spec
-from .layout import (
-    COL_EXTRA,
-    COL_GOAL,
-    COL_SEED,
-    COL_SOURCE,
-    COL_START,
-    COL_TASK_ID,
-    COL_WORLD,
-    PROVENANCE_FILE,
-    episode_files,
-)
-from .stats import episode_stats
+from .frame_files import FrameFiles, episode_buffer
+from .layout import PROVENANCE_FILE
 
 logger = logging.getLogger(__name__)
 
-#: Accepted ``writer=`` values of :func:`write_dataset`.
-WRITERS = ("batched", "lerobot")
+#: ``lerobot`` releases this writer was tested with (``tests/test_data_writer_oracle.py``).
+TESTED_LEROBOT_VERSIONS = ("0.6.1",)
+
+
+class UntestedLeRobotError(RuntimeError):
+    """The installed ``lerobot`` is not a release the dataset writer was tested with."""
 
 
 @dataclass(frozen=True)
@@ -77,6 +80,25 @@ class DatasetSummary:
         return self.num_frames / self.write_seconds if self.write_seconds > 0 else float("inf")
 
 
+def check_lerobot_version(installed: str | None = None) -> None:
+    """Raise :class:`UntestedLeRobotError` unless ``installed`` (default: the installed
+    ``lerobot``) is one of :data:`TESTED_LEROBOT_VERSIONS`."""
+    if installed is None:
+        try:
+            installed = package_metadata.version("lerobot")
+        except package_metadata.PackageNotFoundError:
+            installed = "none"
+    if installed not in TESTED_LEROBOT_VERSIONS:
+        tested = ", ".join(TESTED_LEROBOT_VERSIONS)
+        raise UntestedLeRobotError(
+            f"bcnav's dataset writer lays out LeRobot's files itself and was tested with lerobot "
+            f"{tested}, but lerobot {installed} is installed: install "
+            f"lerobot[dataset]=={TESTED_LEROBOT_VERSIONS[-1]}, "
+            f"or run tests/test_data_writer_oracle.py with {installed} and add it to "
+            f"TESTED_LEROBOT_VERSIONS in bcnav_pipeline/data/writer.py"
+        )
+
+
 def write_dataset(
     root: Path,
     repo_id: str,
@@ -85,15 +107,14 @@ def write_dataset(
     episodes: Iterable[Episode],
     provenance: dict[str, Any] | None = None,
     robot_type: str = "husky",
-    *,
-    writer: str = "batched",
-    fast_path: bool = True,
 ) -> DatasetSummary:
     """Write ``episodes`` to a new LeRobot dataset at ``root``.
 
     Every episode is checked first (:func:`check_episode`): a bad one raises ``ValueError``
     naming the episode, the key and the problem before anything is written. ``root`` must
     not exist or be an empty folder. On failure during writing, ``root`` is removed again.
+    An untested ``lerobot`` release raises :class:`UntestedLeRobotError` before anything is
+    written.
 
     Args:
         root: dataset folder to create (a stage passes ``ctx.output_path(...)``).
@@ -104,15 +125,9 @@ def write_dataset(
         provenance: JSON-able facts about how the data was made (stage, params, git SHA),
             stored in ``meta/bcnav.json`` and shown on the dataset card.
         robot_type: LeRobot ``robot_type`` of ``info.json``.
-        writer: ``"batched"`` or ``"lerobot"`` (see the module docstring; same dataset).
-        fast_path: with ``False``, LeRobot's own ``save_episode`` for every episode with
-            nothing skipped (the slowest, plainest path; ``writer`` is then ignored); with
-            ``True``, the ``"lerobot"`` writer skips two LeRobot steps that are no-ops on
-            numeric-only data (same files).
     """
+    check_lerobot_version()
     root = Path(root)
-    if writer not in WRITERS:
-        raise ValueError(f"writer must be one of {list(WRITERS)}, got {writer!r}")
     fps = _check_fps(fps)
     spec = normalize_spec(features)
     for key in spec:
@@ -132,13 +147,7 @@ def write_dataset(
 
     started = time.perf_counter()
     try:
-        if writer == "batched" and fast_path:
-            with_tasks = [(frames, ep.task or task_string(ep.metadata)) for frames, ep in prepared]
-            write_batched(root, repo_id, fps, spec, with_tasks, robot_type)
-        else:
-            _write(root, repo_id, fps, spec, prepared, robot_type, fast_path)
-        _write_episode_metadata(root, [ep for _, ep in prepared])
-        elapsed = time.perf_counter() - started
+        _write(root, repo_id, fps, spec, prepared, robot_type)
         summary = DatasetSummary(
             root=root,
             repo_id=repo_id,
@@ -146,7 +155,7 @@ def write_dataset(
             num_episodes=len(prepared),
             num_frames=sum(ep.num_frames for _, ep in prepared),
             sources=dict(sorted(Counter(ep.metadata.source for _, ep in prepared).items())),
-            write_seconds=elapsed,
+            write_seconds=time.perf_counter() - started,
         )
         _write_provenance(root, summary, provenance)
     except BaseException:
@@ -170,113 +179,41 @@ def _write(
     spec: FeatureSpec,
     prepared: list[tuple[dict[str, np.ndarray], Episode]],
     robot_type: str,
-    fast_path: bool,
 ) -> None:
-    from lerobot.datasets import LeRobotDataset
+    """The dataset files: frames, per-episode table, tasks, ``info.json``, ``stats.json``."""
+    from lerobot.datasets.compute_stats import aggregate_stats
+    from lerobot.datasets.dataset_metadata import LeRobotDatasetMetadata
+    from lerobot.datasets.io_utils import write_info, write_stats
 
-    dataset = LeRobotDataset.create(
-        repo_id=repo_id,
-        fps=fps,
-        features=spec,
-        root=root,
-        robot_type=robot_type,
-        use_videos=False,
-        video_backend="pyav",  # no videos; skips probing torchcodec
+    meta = LeRobotDatasetMetadata.create(
+        repo_id=repo_id, fps=fps, features=spec, robot_type=robot_type, root=root, use_videos=False
     )
-    skip = _skip_image_embedding(spec) if fast_path else contextlib.nullcontext()
-    with skip, _one_frame_safe_stats():
-        _save_all(dataset, fps, prepared)
-
-
-@contextlib.contextmanager
-def _one_frame_safe_stats() -> Iterator[None]:
-    """Make LeRobot's writer compute per-episode stats with :func:`episode_stats`.
-
-    LeRobot 0.6.1 gives a one-frame episode's 2-D features (``observation.lidar_stack``,
-    (2, 72)) stats of shape (2, 72) instead of the (72,) of every longer episode, and saving
-    such an episode next to others fails with ``ArrowInvalid``. ``episode_stats`` is LeRobot's
-    ``compute_episode_stats`` with that one case reduced like the others, so ``stats.json`` and
-    the per-episode stats columns keep LeRobot's multi-frame shapes.
-    """
-    from lerobot.datasets import dataset_writer
-
-    with mock.patch.object(dataset_writer, "compute_episode_stats", episode_stats):
-        yield
-
-
-def _save_all(dataset: Any, fps: int, prepared: list[tuple[dict[str, np.ndarray], Episode]]) -> None:
+    frame_files = FrameFiles(meta)
+    table = EpisodeTable(meta)
+    task_indices: dict[str, int] = {}
+    stats: dict[str, dict[str, np.ndarray]] | None = None
     try:
         for index, (frames, episode) in enumerate(prepared):
-            num_frames = episode.num_frames
-            frame_index = np.arange(num_frames, dtype=np.int64)
-            buffer: dict[str, Any] = {
-                "size": num_frames,
-                "task": [episode.task or task_string(episode.metadata)] * num_frames,
-                "episode_index": index,
-                "frame_index": frame_index,
-                # float32 like the stored column, so stats.json matches a recomputation exactly
-                "timestamp": (frame_index / fps).astype(np.float32),
-                "index": frame_index,  # replaced by LeRobot with the global index
-                "task_index": frame_index,  # replaced by LeRobot from the task strings
-                **frames,
-            }
-            dataset.save_episode(episode_data=buffer)
+            task = episode.task or task_string(episode.metadata)
+            if task not in task_indices:
+                meta.save_episode_tasks([task])  # writes tasks.parquet for a new task
+                task_indices[task] = meta.get_task_index(task)
+            first_frame = frame_files.num_frames
+            buffer = episode_buffer(meta.features, fps, index, first_frame, frames, task_indices[task])
+            one_episode = fast_episode_stats(buffer, meta.features)
+            table.add(index, [task], frame_files.append(buffer), one_episode, episode.metadata)
+            # the recorder's running fold, one episode at a time (same rounding)
+            stats = one_episode if stats is None else aggregate_stats([stats, one_episode])
     finally:
-        dataset.finalize()
-
-
-@contextlib.contextmanager
-def _skip_image_embedding(spec: FeatureSpec) -> Iterator[None]:
-    """Skip two per-episode costs of LeRobot's writer that do nothing for numeric-only data.
-
-    * ``embed_images``: ``DatasetWriter._save_episode_data`` runs
-      ``datasets.Dataset.map(embed_table_storage)`` one row at a time on every episode; without
-      image or video keys it changes nothing but costs ~2 ms per frame (85 % of the write time).
-    * ``generate_fingerprint``: ``datasets.Dataset.from_dict`` pickles the whole episode to
-      fingerprint a temporary table that is never cached or transformed; a random fingerprint
-      (``datasets``' own fallback) replaces it.
-
-    The written files are the same either way (``tests/test_data_writer.py`` compares the
-    content hash and ``stats.json`` with ``fast_path=False``).
-    """
-    if any(ft["dtype"] in ("image", "video") for ft in spec.values()):
-        yield
-        return
-    from lerobot.datasets import dataset_writer
-
-    from datasets import arrow_dataset, fingerprint
-
-    with (
-        mock.patch.object(dataset_writer, "embed_images", lambda dataset: dataset),
-        mock.patch.object(
-            arrow_dataset, "generate_fingerprint", lambda dataset: fingerprint.generate_random_fingerprint()
-        ),
-    ):
-        yield
-
-
-def _write_episode_metadata(root: Path, episodes: list[Episode]) -> None:
-    """Add the ``bcnav/`` metadata columns to LeRobot's per-episode parquet table."""
-    for path in episode_files(root):
-        table = pq.read_table(path)
-        indices = table.column("episode_index").to_pylist()
-        metas = [episodes[i].metadata for i in indices]
-        columns = {
-            COL_WORLD: pa.array([m.world for m in metas], pa.string()),
-            COL_TASK_ID: pa.array([m.task_id for m in metas], pa.string()),
-            COL_START: pa.array([list(map(float, m.start)) for m in metas], pa.list_(pa.float64())),
-            COL_GOAL: pa.array([list(map(float, m.goal)) for m in metas], pa.list_(pa.float64())),
-            COL_SEED: pa.array([m.seed for m in metas], pa.int64()),
-            COL_SOURCE: pa.array([m.source for m in metas], pa.string()),
-            COL_EXTRA: pa.array(
-                [json.dumps(m.extra, sort_keys=True, allow_nan=False) for m in metas], pa.string()
-            ),
-        }
-        for name, column in columns.items():
-            table = table.append_column(name, column)
-        tmp = path.with_suffix(".parquet.tmp")
-        pq.write_table(table, tmp, compression="snappy")
-        tmp.replace(path)
+        frame_files.close()
+    table.write()
+    meta.info.total_episodes = len(prepared)
+    meta.info.total_frames = frame_files.num_frames
+    meta.info.total_tasks = len(meta.tasks)
+    meta.info.splits = {"train": f"0:{len(prepared)}"}
+    write_info(meta.info, root)
+    # aggregate_stats orders keys by a set; keep the episode's order so stats.json is stable
+    write_stats({key: stats[key] for key in one_episode}, root)
 
 
 def _write_provenance(root: Path, summary: DatasetSummary, provenance: dict[str, Any]) -> None:
@@ -304,7 +241,7 @@ def _prepare_root(root: Path) -> None:
     if root.exists():
         if not root.is_dir() or any(root.iterdir()):
             raise ValueError(f"{root}: output folder exists and is not empty")
-        root.rmdir()  # LeRobotDataset.create insists on creating the folder itself
+        root.rmdir()  # LeRobotDatasetMetadata.create insists on creating the folder itself
     root.parent.mkdir(parents=True, exist_ok=True)
 
 
