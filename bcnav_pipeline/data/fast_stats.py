@@ -3,9 +3,9 @@
 LeRobot 0.6.1 (``compute_stats.RunningQuantileStats``) estimates an episode's quantiles from a
 5,000-bin histogram per feature *dimension*, in a Python loop: ``np.linspace(min - 1e-10,
 max + 1e-10, 5001)``, ``np.histogram``, and per quantile a ``cumsum`` and a linear
-interpolation inside the bin where the cumulative count reaches ``t = q * count``. bcnav's
-features have up to ~300 dimensions (72-beam lidar and semantic vectors, stacked), so this
-loop dominates writing a dataset (``bcnav bench data`` times it beside the whole write). Here
+interpolation inside the bin where the cumulative count reaches ``t = q * count``. A bcnav
+training sample has 178 such dimensions (72-beam lidar and semantic vectors), so this loop
+dominates writing a dataset (``bcnav bench data`` times it beside the whole write). Here
 all dimensions of an episode go through one vectorised pass, and the result is the same, not
 just close, because:
 
