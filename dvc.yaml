@@ -8,10 +8,11 @@ stages:
     - bcnav_pipeline/config.py
     - bcnav_pipeline/constants.py
     - bcnav_pipeline/data/__init__.py
-    - bcnav_pipeline/data/batched_writer.py
     - bcnav_pipeline/data/episode.py
+    - bcnav_pipeline/data/episode_table.py
     - bcnav_pipeline/data/fast_stats.py
     - bcnav_pipeline/data/features.py
+    - bcnav_pipeline/data/frame_files.py
     - bcnav_pipeline/data/hashing.py
     - bcnav_pipeline/data/layout.py
     - bcnav_pipeline/data/provenance.py
@@ -71,10 +72,11 @@ stages:
     - bcnav_pipeline/config.py
     - bcnav_pipeline/constants.py
     - bcnav_pipeline/data/__init__.py
-    - bcnav_pipeline/data/batched_writer.py
     - bcnav_pipeline/data/episode.py
+    - bcnav_pipeline/data/episode_table.py
     - bcnav_pipeline/data/fast_stats.py
     - bcnav_pipeline/data/features.py
+    - bcnav_pipeline/data/frame_files.py
     - bcnav_pipeline/data/hashing.py
     - bcnav_pipeline/data/layout.py
     - bcnav_pipeline/data/provenance.py
@@ -151,10 +153,11 @@ stages:
     - bcnav_pipeline/config.py
     - bcnav_pipeline/constants.py
     - bcnav_pipeline/data/__init__.py
-    - bcnav_pipeline/data/batched_writer.py
     - bcnav_pipeline/data/episode.py
+    - bcnav_pipeline/data/episode_table.py
     - bcnav_pipeline/data/fast_stats.py
     - bcnav_pipeline/data/features.py
+    - bcnav_pipeline/data/frame_files.py
     - bcnav_pipeline/data/hashing.py
     - bcnav_pipeline/data/layout.py
     - bcnav_pipeline/data/provenance.py
@@ -199,10 +202,11 @@ stages:
     - bcnav_pipeline/config.py
     - bcnav_pipeline/constants.py
     - bcnav_pipeline/data/__init__.py
-    - bcnav_pipeline/data/batched_writer.py
     - bcnav_pipeline/data/episode.py
+    - bcnav_pipeline/data/episode_table.py
     - bcnav_pipeline/data/fast_stats.py
     - bcnav_pipeline/data/features.py
+    - bcnav_pipeline/data/frame_files.py
     - bcnav_pipeline/data/hashing.py
     - bcnav_pipeline/data/layout.py
     - bcnav_pipeline/data/provenance.py
@@ -248,10 +252,11 @@ stages:
     - bcnav_pipeline/config.py
     - bcnav_pipeline/constants.py
     - bcnav_pipeline/data/__init__.py
-    - bcnav_pipeline/data/batched_writer.py
     - bcnav_pipeline/data/episode.py
+    - bcnav_pipeline/data/episode_table.py
     - bcnav_pipeline/data/fast_stats.py
     - bcnav_pipeline/data/features.py
+    - bcnav_pipeline/data/frame_files.py
     - bcnav_pipeline/data/hashing.py
     - bcnav_pipeline/data/layout.py
     - bcnav_pipeline/data/provenance.py
@@ -363,10 +368,11 @@ stages:
     - bcnav_pipeline/config.py
     - bcnav_pipeline/constants.py
     - bcnav_pipeline/data/__init__.py
-    - bcnav_pipeline/data/batched_writer.py
     - bcnav_pipeline/data/episode.py
+    - bcnav_pipeline/data/episode_table.py
     - bcnav_pipeline/data/fast_stats.py
     - bcnav_pipeline/data/features.py
+    - bcnav_pipeline/data/frame_files.py
     - bcnav_pipeline/data/hashing.py
     - bcnav_pipeline/data/layout.py
     - bcnav_pipeline/data/provenance.py
@@ -495,10 +501,11 @@ stages:
     - bcnav_pipeline/config.py
     - bcnav_pipeline/constants.py
     - bcnav_pipeline/data/__init__.py
-    - bcnav_pipeline/data/batched_writer.py
     - bcnav_pipeline/data/episode.py
+    - bcnav_pipeline/data/episode_table.py
     - bcnav_pipeline/data/fast_stats.py
     - bcnav_pipeline/data/features.py
+    - bcnav_pipeline/data/frame_files.py
     - bcnav_pipeline/data/hashing.py
     - bcnav_pipeline/data/layout.py
     - bcnav_pipeline/data/provenance.py
@@ -609,10 +616,11 @@ stages:
     - bcnav_pipeline/config.py
     - bcnav_pipeline/constants.py
     - bcnav_pipeline/data/__init__.py
-    - bcnav_pipeline/data/batched_writer.py
     - bcnav_pipeline/data/episode.py
+    - bcnav_pipeline/data/episode_table.py
     - bcnav_pipeline/data/fast_stats.py
     - bcnav_pipeline/data/features.py
+    - bcnav_pipeline/data/frame_files.py
     - bcnav_pipeline/data/hashing.py
     - bcnav_pipeline/data/layout.py
     - bcnav_pipeline/data/provenance.py
