@@ -11,6 +11,7 @@ stages:
     - bcnav_pipeline/features.py
     - bcnav_pipeline/worlds
     - bcnav_pipeline/data
+    - bcnav_pipeline/parallel
     params:
     - suites
     - sim
@@ -42,6 +43,7 @@ stages:
     - bcnav_pipeline/features.py
     - bcnav_pipeline/data
     - bcnav_pipeline/transforms/segment.py
+    - bcnav_pipeline/parallel
     params:
     - suites
     - sim
@@ -109,6 +111,7 @@ stages:
     - bcnav_pipeline/stages/pretrain.py
     - bcnav_pipeline/policies
     - bcnav_pipeline/training
+    - bcnav_pipeline/parallel
     params:
     - suites
     - train.methods
@@ -142,6 +145,7 @@ stages:
     - bcnav_pipeline/stages/finetune.py
     - bcnav_pipeline/policies
     - bcnav_pipeline/training
+    - bcnav_pipeline/parallel
     params:
     - suites
     - train.methods
@@ -185,6 +189,8 @@ stages:
     - bcnav_pipeline/actions.py
     - bcnav_pipeline/worlds
     - bcnav_pipeline/demos/planner.py
+    - bcnav_pipeline/parallel
+    - bcnav_pipeline/training
     params:
     - suites
     - sim

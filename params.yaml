@@ -127,8 +127,6 @@ evaluate:
   lidar_noise_std_m: 0.02
   seed: 0
   workers: 2
-  executor: process
-  ray_address: null
   methods:
   - bc
   - bojarski
@@ -143,3 +141,6 @@ report:
   alpha: 0.05
   bootstrap_samples: 2000
   rollouts_per_method_in_map: 1
+parallel:
+  executor: process
+  ray_address: null

@@ -198,7 +198,7 @@ class GenerateParams(_Section):
 
     episodes_per_suite: int = Field(200, ge=1, description="Random start/goal pairs per suite.")
     min_start_goal_distance_m: float = Field(4.0, ge=0, description="Minimum start-goal [m].")
-    workers: int = Field(2, ge=1, description="Processes in the pool.")
+    workers: int = Field(2, ge=1, description="Processes in the pool (executor process).")
     seed: int = Field(0, ge=0, description="Base seed; episode k uses seed + k.")
 
 
@@ -239,8 +239,8 @@ class IngestParams(_Section):
     )
     seed: int = Field(0, ge=0, description="Seed of the scripted stand-in.")
     workers: int = Field(
-        1, ge=1, description="Processes for scripting and re-simulating demos (a demo takes "
-        "~0.2 s, so 1 beats a spawn pool on small runs) [-]."
+        1, ge=1, description="Processes for scripting and re-simulating demos (executor "
+        "process; a demo is short, so 1 beats a spawn pool on small runs) [-]."
     )
     max_speed_mps: float = Field(2.0, gt=0, description="Faster recordings are rejected [m/s].")
     max_jump_m: float = Field(0.5, gt=0, description="Larger pose jumps are teleports [m].")
@@ -298,7 +298,8 @@ class TrainParams(_Section):
     )
     num_threads: int = Field(1, ge=1, description="torch intra-op threads per process.")
     workers: int = Field(
-        2, ge=1, description="Processes training independent (suite, method, seed) runs at once."
+        2, ge=1, description="Processes training independent (suite, method, seed) runs at once "
+        "(executor process)."
     )
     checkpoint_every_epochs: int = Field(
         10, ge=1, description="Save a resumable checkpoint every this many epochs (and the last)."
@@ -315,9 +316,7 @@ class EvaluateParams(_Section):
     start_yaw_jitter_rad: float = Field(0.1, ge=0, description="Start yaw jitter std [rad].")
     lidar_noise_std_m: float = Field(0.02, ge=0, description="Lidar noise during trials [m].")
     seed: int = Field(0, ge=0, description="Base seed of trial k.")
-    workers: int = Field(2, ge=1, description="Processes in the pool.")
-    executor: Literal["process", "ray"] = Field("process", description="Where trials run.")
-    ray_address: str | None = Field(None, description="Ray cluster address; None starts local.")
+    workers: int = Field(2, ge=1, description="Processes in the pool (executor process).")
     methods: list[
         Literal["bc", "bojarski", "pfeiffer", "planner", "bc_pretrain_only", "bc_human_only",
                 "bc_masked"]
@@ -334,6 +333,19 @@ class EvaluateParams(_Section):
     )
     path_resample_points: int = Field(
         200, ge=2, description="Arc-length resampling of rollouts and demos for the MHD."
+    )
+
+
+class ParallelParams(_Section):
+    """Where the work units of generate_planner_demos, ingest_human_demos, pretrain, finetune
+    and evaluate run (bcnav_pipeline.parallel). Results do not depend on it."""
+
+    executor: Literal["process", "ray"] = Field(
+        "process", description="'process': this process, or a spawn pool of the stage's workers; "
+        "'ray': one-CPU Ray tasks on the cluster at ray_address (the stages' workers are unused)."
+    )
+    ray_address: str | None = Field(
+        None, description="Ray cluster address (e.g. 'auto'); None starts a local instance."
     )
 
 
@@ -368,6 +380,9 @@ class Params(_Section):
     train: TrainParams = Field(default_factory=TrainParams, description="Stages pretrain and finetune.")
     evaluate: EvaluateParams = Field(default_factory=EvaluateParams, description="Stage evaluate.")
     report: ReportParams = Field(default_factory=ReportParams, description="Stage report.")
+    parallel: ParallelParams = Field(
+        default_factory=ParallelParams, description="Where stages' work units run."
+    )
 
     @model_validator(mode="after")
     def _suites_nonempty(self) -> "Params":

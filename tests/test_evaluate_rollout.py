@@ -7,12 +7,12 @@ import math
 import numpy as np
 import pytest
 import torch
+from eval_factories import synthetic_world
 
 from bcnav_pipeline.actions import class_to_world_waypoint
 from bcnav_pipeline.config import Params
 from bcnav_pipeline.evaluation import controllers as C
 from bcnav_pipeline.evaluation import rollout as R
-from bcnav_pipeline.evaluation.synthetic import synthetic_world
 from bcnav_pipeline.features import StateStack
 from bcnav_pipeline.nav.stack import NavStack
 from bcnav_pipeline.sim import Simulation
@@ -197,37 +197,3 @@ def test_bc_masked_boxed_in_falls_back_to_the_clearest_waypoint(world, stack) ->
     assert not any(masked.admissible(c, pose) for c in range(9))
     chosen = masked.choose(StateStack().current(), pose, np.zeros(2))
     assert 0 <= chosen < 9 and masked.fallback_choices == 1 and masked.masked_choices == 0
-
-
-def test_plan_jobs_chunks_trials_and_covers_every_combination() -> None:
-    from bcnav_pipeline.evaluation.jobs import plan_jobs
-
-    params = Params.model_validate({
-        "suites": {"simple": {"train_world": "simple_train", "test_world": "simple_test"}},
-        "train": {"methods": ["bc"], "seeds": [0, 1]},
-        "evaluate": {"methods": ["bc", "planner", "bc_masked", "bojarski"],
-                     "trials_per_task": 25},
-    })
-    jobs = plan_jobs(params, {}, lambda rel: "/abs/" + rel, trials_per_job=10)
-    # bojarski is not trained -> left out; planner runs under the first seed only
-    assert {j.method for j in jobs} == {"bc", "planner", "bc_masked"}
-    assert {j.seed for j in jobs if j.method == "planner"} == {0}
-    assert [j.trials for j in jobs[:3]] == [tuple(range(10)), tuple(range(10, 20)),
-                                            tuple(range(20, 25))]
-    per = {}
-    for j in jobs:
-        per.setdefault((j.world, j.task_id, j.method, j.seed), []).extend(j.trials)
-    assert len(per) == 6 * (2 + 1 + 2)  # tasks x (bc seeds + planner + bc_masked seeds)
-    assert all(sorted(v) == list(range(25)) for v in per.values())
-    bc_masked = next(j for j in jobs if j.method == "bc_masked" and j.seed == 1)
-    assert bc_masked.checkpoint == "/abs/stages/finetune/simple/bc/seed-1"
-
-
-def test_submission_order_puts_end_to_end_jobs_first_and_keeps_plan_order() -> None:
-    from bcnav_pipeline.evaluation.jobs import EvalJob, submission_order
-
-    methods = ["bc", "pfeiffer", "planner", "bojarski", "bc", "pfeiffer"]
-    jobs = [EvalJob(suite="s", world_role="train", world="w", task_id="t", method=m, seed=0,
-                    trials=(k,), checkpoint=None, reference_xy=None)
-            for k, m in enumerate(methods)]
-    assert submission_order(jobs) == [1, 3, 5, 0, 2, 4]

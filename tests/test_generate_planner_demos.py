@@ -107,7 +107,7 @@ def test_failed_episodes_are_dropped_and_counted(tmp_path, monkeypatch):
             return dataclasses.replace(outcome, result=None, failure="collision")
         return outcome
 
-    monkeypatch.setattr(planner_demos, "run_demo_job", failing_second)
+    monkeypatch.setattr(stage, "run_demo_job", failing_second)
     run_stage(make_project(tmp_path, episodes=3, workers=1), stage.NAME)
     records = run_json(tmp_path)["records"]
     assert records["simple.dropped"].get("collision", 0) >= 1

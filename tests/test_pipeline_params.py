@@ -89,7 +89,7 @@ def test_bad_yaml_and_non_mapping(tmp_path):
 def test_overrides_parse_yaml_values():
     assert parse_override("generate.seed=3") == ("generate.seed", 3)
     assert parse_override("train.seeds=[0, 1]") == ("train.seeds", [0, 1])
-    assert parse_override("evaluate.executor=ray") == ("evaluate.executor", "ray")
+    assert parse_override("parallel.executor=ray") == ("parallel.executor", "ray")
     assert parse_override("segment.displacement_m=1.5") == ("segment.displacement_m", 1.5)
     params = load_params([REPO / "params.yaml"], ["generate.seed=3", "train.seeds=[0, 1]"])
     assert params.generate.seed == 3 and params.train.seeds == [0, 1]
@@ -100,8 +100,8 @@ def test_bad_overrides_are_named():
         parse_override("generate.seed")
     with pytest.raises(ParamsError, match=r"-S generate.sed=3: unknown key 'generate.sed'"):
         load_params([REPO / "params.yaml"], ["generate.sed=3"])
-    with pytest.raises(ParamsError, match=r"-S evaluate.executor=slurm: key 'evaluate.executor'"):
-        load_params([REPO / "params.yaml"], ["evaluate.executor=slurm"])
+    with pytest.raises(ParamsError, match=r"-S parallel.executor=slurm: key 'parallel.executor'"):
+        load_params([REPO / "params.yaml"], ["parallel.executor=slurm"])
 
 
 def test_later_layers_win(tmp_path):

@@ -5,6 +5,7 @@ from __future__ import annotations
 import pytest
 import torch
 
+from bcnav_pipeline.benchmarks.synthetic_data import control_episodes, decision_episodes
 from bcnav_pipeline.policies import compute_stats, default_config, make_policy
 from bcnav_pipeline.policies.bc.configuration_bc import BCConfig
 from bcnav_pipeline.policies.bc.modeling_bc import BCModel
@@ -12,8 +13,7 @@ from bcnav_pipeline.policies.hand_step import conv1d_columns, conv1d_input_grad
 from bcnav_pipeline.policies.layers import FastDropout, dropout_scale
 from bcnav_pipeline.training import LoopSettings, table_from_frames
 from bcnav_pipeline.training.loop import fit
-from bcnav_pipeline.training.runner import prepare_table
-from bcnav_pipeline.training.synthetic import control_episodes, decision_episodes
+from bcnav_pipeline.training.run_one import prepare_table
 
 B = 9
 

@@ -11,9 +11,9 @@ from pathlib import Path
 
 import pytest
 from report_browser_check import check_page, chromium_missing_reason
+from eval_factories import synthetic_trials
 
 from bcnav_pipeline.config import ReportParams
-from bcnav_pipeline.evaluation.synthetic import synthetic_trials
 from bcnav_pipeline.report.build import ReportInputs, build_report
 
 pytestmark = pytest.mark.skipif(chromium_missing_reason() is not None,

@@ -8,11 +8,11 @@ import re
 
 import numpy as np
 import pytest
+from eval_factories import synthetic_trials
 
 from bcnav_pipeline.config import ReportParams
 from bcnav_pipeline.evaluation import methods as Mth
 from bcnav_pipeline.evaluation.metrics import welch_t_test
-from bcnav_pipeline.evaluation.synthetic import synthetic_trials
 from bcnav_pipeline.report.build import ReportInputs, build_report
 
 

@@ -7,6 +7,7 @@ import json
 import pytest
 import torch
 
+from bcnav_pipeline.benchmarks.synthetic_data import control_episodes, decision_episodes
 from bcnav_pipeline.policies import default_config, make_policy
 from bcnav_pipeline.policies.bc.configuration_bc import BCConfig
 from bcnav_pipeline.training import (
@@ -18,7 +19,6 @@ from bcnav_pipeline.training import (
     table_from_frames,
     train_method,
 )
-from bcnav_pipeline.training.synthetic import control_episodes, decision_episodes
 
 
 @pytest.fixture(scope="module")
@@ -49,7 +49,7 @@ def test_checkpoint_files(trained):
 @pytest.mark.parametrize("method", ["bc", "pfeiffer", "bojarski"])
 def test_loaded_checkpoint_reproduces_outputs_exactly(trained, method):
     folder, policy, table = trained[method]
-    from bcnav_pipeline.training.runner import prepare_table
+    from bcnav_pipeline.training.run_one import prepare_table
 
     columns = prepare_table(method, policy.config, table).columns
     loaded = load_checkpoint(folder, expected_method=method)

@@ -7,6 +7,7 @@ import csv
 import pytest
 import torch
 
+from bcnav_pipeline.benchmarks.synthetic_data import control_episodes, decision_episodes
 from bcnav_pipeline.constants import OBS_LIDAR, OBS_LIDAR_STACK
 from bcnav_pipeline.training import (
     LoopSettings,
@@ -16,7 +17,6 @@ from bcnav_pipeline.training import (
     table_from_frames,
     train_method,
 )
-from bcnav_pipeline.training.synthetic import control_episodes, decision_episodes
 
 
 @pytest.fixture(scope="module")
@@ -115,7 +115,7 @@ def test_stack_within_episodes_zero_initialises_each_episode():
 
 def test_bojarski_trains_on_stacks_of_consecutive_control_frames(control_table, tmp_path):
     from bcnav_pipeline.policies import default_config
-    from bcnav_pipeline.training.runner import prepare_table
+    from bcnav_pipeline.training.run_one import prepare_table
 
     table = prepare_table("bojarski", default_config("bojarski"), control_table)
     lidar, stack = table.columns[OBS_LIDAR], table.columns[OBS_LIDAR_STACK]

@@ -8,7 +8,7 @@ Usage::
     bcnav bench baselines --checkpoints stages/finetune/simple
 
 * ``rollout``: the baselines' trials on the first eval task of every world, through
-  :func:`bcnav_pipeline.evaluation.jobs.run_job` (one scan, one policy forward and one
+  :func:`bcnav_pipeline.evaluation.worker.run_job` (one scan, one policy forward and one
   simulator step per 0.1 s tick) in one warm process: wall time per control tick, ticks/s,
   and CPU time per tick (what one idle core would give, on a machine shared with other work).
   At paper scale the two baselines take ~680k ticks, so 0.1 ms per tick is ~1 CPU-min.
@@ -36,7 +36,7 @@ METHODS = ("bojarski", "pfeiffer")
 
 def bench_rollout(params, checkpoints: Path, trials: int, worlds: list[str], repeats: int) -> None:
     from bcnav_pipeline.benchmarks.evaluate import _jobs, _totals, _warm
-    from bcnav_pipeline.evaluation.jobs import run_job
+    from bcnav_pipeline.evaluation.worker import run_job
 
     for method in METHODS:
         jobs = _jobs(params, checkpoints, [method], trials, worlds)

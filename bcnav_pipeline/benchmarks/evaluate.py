@@ -13,8 +13,8 @@ Usage::
   Target: >= 1,000 decision steps/s.
 * ``breakdown``: where a bc decision's time goes (scan, policy, goal map, the compiled drive
   loop, the rest), and the rate with the Python drive loop instead of the compiled one.
-* ``scale``: the same jobs through :func:`run_jobs` with 1 and 2 worker processes; speed-up
-  (target >= 1.8x).
+* ``scale``: the same jobs on a :class:`~bcnav_pipeline.parallel.JobRunner` with 1 and 2
+  warm processes; speed-up (target >= 1.8x).
 * ``paper``: mean wall time per trial of every method on a sample of trials, projected to the
   default params (2 suites x 6 tasks x 50 trials x 7 methods, one seed) over 2 workers
   (target < 5 min).
@@ -44,9 +44,9 @@ def _untrained_checkpoints(folder: Path) -> Path:
 
     from bcnav_pipeline.policies import compute_stats, default_config, get_method, make_policy
     from bcnav_pipeline.training.checkpoint import save_checkpoint
+    from bcnav_pipeline.benchmarks.synthetic_data import control_episodes, decision_episodes
     from bcnav_pipeline.training.data import table_from_frames
-    from bcnav_pipeline.training.runner import prepare_table
-    from bcnav_pipeline.training.synthetic import control_episodes, decision_episodes
+    from bcnav_pipeline.training.run_one import prepare_table
 
     for method in ("bc", "bojarski", "pfeiffer", "bc_human_only"):
         config = default_config(method)
@@ -61,7 +61,7 @@ def _untrained_checkpoints(folder: Path) -> Path:
 
 
 def _jobs(params, checkpoints: Path, methods: list[str], trials: int, worlds: list[str]):
-    from bcnav_pipeline.evaluation.jobs import CHECKPOINT_OF, EvalJob
+    from bcnav_pipeline.evaluation.plan import CHECKPOINT_OF, EvalJob
     from bcnav_pipeline.worlds import load_world
 
     data = params.model_dump(mode="json")
@@ -80,7 +80,7 @@ def _jobs(params, checkpoints: Path, methods: list[str], trials: int, worlds: li
 def _warm(jobs) -> None:
     """Run one trial of every job first: every world's simulation and nav stack built, every
     policy loaded, as in a long-running worker."""
-    from bcnav_pipeline.evaluation.jobs import run_job
+    from bcnav_pipeline.evaluation.worker import run_job
 
     for job in jobs:
         run_job(dataclasses.replace(job, trials=(0,)))
@@ -99,7 +99,7 @@ def bench_rate(params, checkpoints: Path, trials: int, worlds: list[str],
     noise moves single passes by 10-20 %)."""
     import statistics
 
-    from bcnav_pipeline.evaluation.jobs import run_job
+    from bcnav_pipeline.evaluation.worker import run_job
 
     jobs = _jobs(params, checkpoints, ["bc"], trials, worlds)
     _warm(jobs)
@@ -136,7 +136,7 @@ def bench_breakdown(params, checkpoints: Path, trials: int, worlds: list[str]) -
     from unittest import mock
 
     from bcnav_pipeline.evaluation import compiled_drive, controllers, rollout
-    from bcnav_pipeline.evaluation.jobs import run_job
+    from bcnav_pipeline.evaluation.worker import run_job
     from bcnav_pipeline.nav.local_planner import DWAPlanner
     from bcnav_pipeline.sim import Simulation
 
@@ -173,12 +173,11 @@ def bench_breakdown(params, checkpoints: Path, trials: int, worlds: list[str]) -
 
 
 def bench_scale(params, checkpoints: Path, trials: int, worlds: list[str]) -> None:
-    """1 vs 2 warm worker processes (spawned, caches filled by a warm-up pass first), the way
-    :func:`run_jobs` uses them; start-up is reported apart."""
-    import multiprocessing as mp
-    from concurrent.futures import ProcessPoolExecutor
-
-    from bcnav_pipeline.evaluation.jobs import run_job
+    """1 vs 2 warm processes (this one, or 2 spawned workers; caches filled by a warm-up pass
+    first), the way the stage's :class:`~bcnav_pipeline.parallel.JobRunner` uses them; start-up
+    is reported apart."""
+    from bcnav_pipeline.evaluation.worker import run_job
+    from bcnav_pipeline.parallel.job_runner import JobRunner
 
     per_world = _jobs(params, checkpoints, ["bc", "planner"], trials, worlds)
     warmup = [dataclasses.replace(j, trials=(0,)) for j in per_world]
@@ -188,11 +187,11 @@ def bench_scale(params, checkpoints: Path, trials: int, worlds: list[str]) -> No
     walls = {}
     for workers in (1, 2):
         t = time.perf_counter()
-        with ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("spawn")) as pool:
-            list(pool.map(run_job, warmup * workers, chunksize=1))
+        with JobRunner("process", workers) as runner:
+            runner.map(run_job, warmup * workers)
             startup = time.perf_counter() - t
             t = time.perf_counter()
-            results = list(pool.map(run_job, jobs, chunksize=1))
+            results = runner.map(run_job, jobs)
             walls[workers] = time.perf_counter() - t
         n, decisions, _ = _totals(results)
         print(f"[scale] {workers} warm process(es): {len(jobs)} jobs, {n} trials, {decisions} "
@@ -204,7 +203,7 @@ def bench_scale(params, checkpoints: Path, trials: int, worlds: list[str]) -> No
 
 def bench_paper(params, checkpoints: Path, trials: int, worlds: list[str]) -> None:
     from bcnav_pipeline.config import Params
-    from bcnav_pipeline.evaluation.jobs import run_job
+    from bcnav_pipeline.evaluation.worker import run_job
 
     methods = list(params.evaluate.methods)
     per_trial = {}

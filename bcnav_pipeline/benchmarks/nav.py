@@ -17,9 +17,9 @@ Usage::
   driven by the planner demonstrator in the simulator; success = goal within tolerance with no
   collision. Target: >= 98 % in every world.
 * ``demos``: ``--episodes`` planner demonstrations per suite (train world) through the stage's
-  process pool (``run_demo_jobs``), without writing the dataset; demos/s and the projected time
-  of ``generate.episodes_per_suite`` episodes per suite. Target: default generation (2 x 200)
-  in under 2 minutes.
+  fan-out (:func:`bcnav_pipeline.parallel.run_jobs`), without writing the dataset; demos/s and
+  the projected time of ``generate.episodes_per_suite`` episodes per suite. Target: default
+  generation (2 x 200) in under 2 minutes.
 """
 
 from __future__ import annotations
@@ -129,7 +129,8 @@ def bench_success(worlds: list[str], pairs: int, seed: int) -> None:
 
 def bench_demos(episodes: int, workers: list[int], seed: int) -> None:
     from bcnav_pipeline.config import Params
-    from bcnav_pipeline.demos.planner import DemoJob, run_demo_jobs
+    from bcnav_pipeline.demos.planner import DemoJob, run_demo_job
+    from bcnav_pipeline.parallel import run_jobs
 
     p = Params()
     total_s = {w: 0.0 for w in workers}
@@ -137,7 +138,7 @@ def bench_demos(episodes: int, workers: list[int], seed: int) -> None:
         jobs = [DemoJob(suite.train_world, k, seed + k, p) for k in range(episodes)]
         for w in workers:
             t = time.perf_counter()
-            outcomes = run_demo_jobs(jobs, w)
+            outcomes = run_jobs(run_demo_job, jobs, workers=w)
             elapsed = time.perf_counter() - t
             ok = sum(o.success for o in outcomes)
             projected = elapsed / episodes * p.generate.episodes_per_suite

@@ -12,7 +12,8 @@ per step, oneDNN on), (b) :func:`bcnav_pipeline.training.loop.fit` with autograd
 with the models' hand-written steps (:mod:`bcnav_pipeline.policies.hand_step`, the default);
 all on the same preprocessed tensors, one torch thread, medians of ``--repeats`` runs, CPU time.
 Part ``phases`` runs the real pretrain and finetune jobs
-(:func:`bcnav_pipeline.training.jobs.run_jobs`, checkpoints and logs included) on synthetic
+(:func:`bcnav_pipeline.training.run_one.run_job` on a process pool, checkpoints and logs
+included, longest first as in the stage) on synthetic
 datasets with the row counts of the paper-scale run (:data:`SUITE_SIZES`), for every method,
 one seed, per suite, and prints the wall time of each phase and when each job finished.
 """
@@ -29,13 +30,15 @@ from pathlib import Path
 import torch
 from torch.utils.data import DataLoader, TensorDataset
 
+from bcnav_pipeline.benchmarks.synthetic_data import control_episodes, decision_episodes
 from bcnav_pipeline.config import Params
+from bcnav_pipeline.parallel import run_jobs
 from bcnav_pipeline.policies import compute_stats, default_config, get_method, make_policy
 from bcnav_pipeline.training.data import FrameTable, table_from_frames
-from bcnav_pipeline.training.jobs import TrainJob, phase_settings, run_jobs
+from bcnav_pipeline.training.job_cost import estimated_seconds
 from bcnav_pipeline.training.loop import LoopSettings, fit
-from bcnav_pipeline.training.runner import prepare_table
-from bcnav_pipeline.training.synthetic import control_episodes, decision_episodes
+from bcnav_pipeline.training.plan import TrainJob, phase_settings
+from bcnav_pipeline.training.run_one import prepare_table, run_job_on_table
 
 METHODS = ("bc", "bojarski", "pfeiffer")
 
@@ -189,8 +192,11 @@ def _cpu_seconds() -> float:
 
 
 def _run_in_memory(jobs, workers, done, tables) -> None:
-    """``run_jobs`` with the synthetic tables handed to the workers (no dataset files here)."""
-    run_jobs(jobs, workers=workers, on_done=done, tables=tables)
+    """The jobs with the synthetic tables handed to the workers (no dataset files here)."""
+    pairs = [(job, tables.get(Path(job.data_root))) for job in jobs]
+    run_jobs(run_job_on_table, pairs, workers=workers,
+             costs=[estimated_seconds(job, table) for job, table in pairs],
+             on_done=lambda index, summary: done(jobs[index], summary))
 
 
 def main(argv: list[str] | None = None) -> None:

@@ -33,10 +33,12 @@ SetOption = typer.Option(
 def bad_input_errors() -> tuple[type[BaseException], ...]:
     """Exceptions that mean the user's input is wrong (exit 2), not that bcnav is broken."""
     from bcnav_pipeline.config import ParamsError
+    from bcnav_pipeline.parallel import ExecutorError
     from bcnav_pipeline.pipeline import StageInputError, UnknownStageError
     from bcnav_pipeline.worlds.model import WorldFileError
 
-    return (ParamsError, StageInputError, UnknownStageError, WorldFileError, FileNotFoundError)
+    return (ParamsError, StageInputError, UnknownStageError, WorldFileError, FileNotFoundError,
+            ExecutorError)
 
 
 def interactive() -> bool:

@@ -26,7 +26,6 @@ from __future__ import annotations
 
 import logging
 import math
-from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any, Literal, Protocol
 
@@ -50,6 +49,7 @@ from bcnav_pipeline.features import goal_features
 from bcnav_pipeline.nav.global_planner import NoPathError, lookahead_point
 from bcnav_pipeline.nav.local_planner import drive_to_waypoint
 from bcnav_pipeline.nav.stack import NavStack
+from bcnav_pipeline.parallel.world_cache import world_runtime
 
 if TYPE_CHECKING:
     from bcnav_pipeline.data.episode import Episode
@@ -262,7 +262,7 @@ def run_planner_demo(
 
 
 # ---------------------------------------------------------------------------------------------
-# Generation of many seeded demonstrations over a process pool
+# Seeded demonstrations as jobs (the stage fans them out with bcnav_pipeline.parallel)
 # ---------------------------------------------------------------------------------------------
 
 
@@ -294,27 +294,6 @@ class DemoOutcome:
         return self.failure is None
 
 
-_WORKER_CACHE: dict[tuple[str, str, str], tuple[Any, NavStack]] = {}
-
-
-def _world_context(world_name: str, params: Params) -> tuple[Any, NavStack]:
-    """The process's simulator and nav stack for a world and the sim/nav params (built once
-    per process; a different world or params replaces them)."""
-    key = (world_name, params.sim.model_dump_json(), params.nav.model_dump_json())
-    if key not in _WORKER_CACHE:
-        from bcnav_pipeline.sim import Simulation  # pybullet only in the worker's path
-        from bcnav_pipeline.worlds.loader import load_world
-
-        world = load_world(world_name)
-        for other in list(_WORKER_CACHE):
-            _WORKER_CACHE.pop(other)[0].close()
-        _WORKER_CACHE[key] = (
-            Simulation(world, params.sim, seed=0),
-            NavStack.build(world, params.nav, params.sim),
-        )
-    return _WORKER_CACHE[key]
-
-
 def run_demo_job(job: DemoJob) -> DemoOutcome:
     """Sample a start/goal pair from ``job.seed`` and run the planner demonstrator there.
 
@@ -326,7 +305,7 @@ def run_demo_job(job: DemoJob) -> DemoOutcome:
 
     t0 = time.perf_counter()
     p = job.params
-    sim, stack = _world_context(job.world, p)
+    sim, stack = world_runtime(job.world, p.sim, p.nav)
     rng = np.random.default_rng(job.seed)
     try:
         pair = sample_start_goal(stack, rng, p.generate.min_start_goal_distance_m)
@@ -341,36 +320,6 @@ def run_demo_job(job: DemoJob) -> DemoOutcome:
         failure = "empty"
     return DemoOutcome(job.episode_index, job.seed, job.world, pair.start, pair.goal, result,
                        failure, time.perf_counter() - t0)
-
-
-def iter_demo_jobs(jobs: list[DemoJob], workers: int) -> Iterator[DemoOutcome]:
-    """Run ``jobs`` on ``workers`` processes (in this process for 1) and yield the outcomes in
-    job order, each as soon as it and all before it are done (the caller can write one suite
-    while the pool works on the next)."""
-    if workers <= 1 or len(jobs) <= 1:
-        for job in jobs:
-            yield run_demo_job(job)
-        return
-    import multiprocessing as mp
-    from concurrent.futures import ProcessPoolExecutor
-
-    with ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("spawn")) as pool:
-        yield from pool.map(run_demo_job, jobs, chunksize=1)
-
-
-def run_demo_jobs(
-    jobs: list[DemoJob],
-    workers: int,
-    on_done: Callable[[DemoOutcome], None] | None = None,
-) -> list[DemoOutcome]:
-    """All outcomes of :func:`iter_demo_jobs`, in job order; ``on_done(outcome)`` is called as
-    each arrives (progress bars)."""
-    outcomes = []
-    for outcome in iter_demo_jobs(jobs, workers):
-        outcomes.append(outcome)
-        if on_done is not None:
-            on_done(outcome)
-    return outcomes
 
 
 def outcome_to_episode(outcome: DemoOutcome) -> Episode:

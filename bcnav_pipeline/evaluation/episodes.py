@@ -9,7 +9,7 @@ import numpy as np
 
 from bcnav_pipeline.constants import ACTION, OBS_STATE
 from bcnav_pipeline.data import Episode, EpisodeMetadata
-from bcnav_pipeline.evaluation.jobs import TrialRollout
+from bcnav_pipeline.evaluation.worker import TrialRollout
 
 #: ``observation.state`` (x, y, yaw) and the commanded ``action`` (v, omega) of each tick; the
 #: last frame (the final pose) carries a zero command.

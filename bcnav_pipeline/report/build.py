@@ -4,7 +4,7 @@ HTML page. No file I/O here (:mod:`bcnav_pipeline.report.loaders` reads the inpu
 
 Example (a preview on synthetic data)::
 
-    from bcnav_pipeline.evaluation.synthetic import synthetic_trials
+    from eval_factories import synthetic_trials  # tests/eval_factories.py
     trials, worlds, demos = synthetic_trials()
     inputs = ReportInputs(trials=trials, worlds={n: w for n, w in worlds.values()},
                           human_demos=demos)

@@ -1,8 +1,8 @@
 """Stage ``evaluate``: every method on the 6 held-out tasks of each suite (3 in the train world,
 3 in the test world), ``evaluate.trials_per_task`` seeded trials each, for every training seed
 -> ``stages/evaluate/<suite>/trials.parquet`` and ``datasets/<suite>/eval_rollouts`` (LeRobot,
-one episode per trial). Work runs on a process pool (``evaluate.workers``) or on Ray
-(``evaluate.executor: ray``, ``evaluate.ray_address``).
+one episode per trial). Jobs run on a process pool (``evaluate.workers``) or on Ray
+(``parallel.executor: ray``, ``parallel.ray_address``).
 """
 
 from __future__ import annotations
@@ -12,9 +12,11 @@ import numpy as np
 from bcnav_pipeline.config import Params
 from bcnav_pipeline.data import stage_provenance, write_dataset
 from bcnav_pipeline.evaluation.episodes import ROLLOUT_FEATURES, rollout_episode
-from bcnav_pipeline.evaluation.jobs import checkpoint_dir, evaluable_methods, plan_jobs, run_jobs
 from bcnav_pipeline.evaluation.metrics import average_demonstration
+from bcnav_pipeline.evaluation.plan import checkpoint_dir, evaluable_methods, job_costs, plan_jobs
 from bcnav_pipeline.evaluation.trials import trials_frame
+from bcnav_pipeline.evaluation.worker import run_job
+from bcnav_pipeline.parallel import JobRunner
 from bcnav_pipeline.pipeline import Stage, StageContext, StageInputError
 from bcnav_pipeline.report.loaders import human_eval_path, load_human_demos, trials_path
 from bcnav_pipeline.training.checkpoint import CheckpointError
@@ -60,10 +62,11 @@ def run(ctx: StageContext) -> None:
         ctx.record("tasks_without_human_demos", [f"{w}/{t}" for w, t in missing])
     ctx.record_seed("evaluate", ev.seed)
     ctx.record_seed("training_seeds", list(p.train.seeds))
-    with ctx.progress("evaluation jobs", total=len(jobs)) as bar:
+    with (ctx.progress("evaluation jobs", total=len(jobs)) as bar,
+          JobRunner.from_params(p.parallel, ev.workers) as runner):
         try:
-            results = run_jobs(jobs, executor=ev.executor, workers=ev.workers,
-                               ray_address=ev.ray_address, on_done=lambda _job: bar.advance())
+            results = runner.map(run_job, jobs, costs=job_costs(jobs),
+                                 on_done=lambda _index, _result: bar.advance())
         except CheckpointError as exc:
             raise StageInputError(str(exc)) from None
     fps = round(p.sim.control_rate_hz)
@@ -88,6 +91,7 @@ STAGE = Stage(
     outputs=_outputs,
     code=("bcnav_pipeline.evaluation", "bcnav_pipeline.sim", "bcnav_pipeline.nav",
           "bcnav_pipeline.policies", "bcnav_pipeline.features", "bcnav_pipeline.actions",
-          "bcnav_pipeline.worlds", "bcnav_pipeline.demos.planner"),
+          "bcnav_pipeline.worlds", "bcnav_pipeline.demos.planner", "bcnav_pipeline.parallel",
+          "bcnav_pipeline.training"),
     run=run,
 )

@@ -8,21 +8,24 @@ bc model from scratch on ``human_train`` with the same schedule ->
 
 from __future__ import annotations
 
-from bcnav_pipeline.pipeline import Stage, StageContext
-from bcnav_pipeline.training.phases import phase_inputs, phase_outputs
-from bcnav_pipeline.training.stage_run import run_phase
+from bcnav_pipeline.pipeline import Stage, StageContext, StageInputError
+from bcnav_pipeline.training.plan import phase_inputs, phase_outputs
+from bcnav_pipeline.training.run_phase import INPUT_ERRORS, run_phase
 
 PHASE = "finetune"
 
 
 def run(ctx: StageContext) -> None:
     """Fine-tune every method on human data, for each suite and seed."""
-    run_phase(ctx, PHASE)
+    try:
+        run_phase(ctx, PHASE)
+    except INPUT_ERRORS as exc:
+        raise StageInputError(f"{PHASE}: {exc}") from exc
 
 
 STAGE = Stage(
     name="finetune",
-    # train.workers and train.checkpoint_every_epochs do not change any result: not part of it
+    # no result depends on train.workers, train.checkpoint_every_epochs or parallel: left out
     params=(
         "suites",
         "train.methods",
@@ -36,6 +39,6 @@ STAGE = Stage(
     ),
     inputs=lambda p: phase_inputs(p, PHASE),
     outputs=lambda p: phase_outputs(p, PHASE),
-    code=("bcnav_pipeline.policies", "bcnav_pipeline.training"),
+    code=("bcnav_pipeline.policies", "bcnav_pipeline.training", "bcnav_pipeline.parallel"),
     run=run,
 )

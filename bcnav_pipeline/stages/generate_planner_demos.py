@@ -3,10 +3,11 @@
 
 For each suite, ``generate.episodes_per_suite`` seeded random start/goal pairs in the suite's
 train world (episode k uses seed ``generate.seed + k``), driven by the planner demonstrator
-(:mod:`bcnav_pipeline.demos.planner`) over ``generate.workers`` processes. Successful episodes
-are written, in episode order, to ``datasets/<suite>/planner_raw``; failed ones are dropped and
-counted in ``run.json`` (``<suite>.dropped``, by reason). Same seed, same bytes, whatever the
-number of workers.
+(:mod:`bcnav_pipeline.demos.planner`) over ``generate.workers`` processes or on Ray
+(``parallel.executor``). Successful episodes are written, in episode order, to
+``datasets/<suite>/planner_raw``; failed ones are dropped and counted in ``run.json``
+(``<suite>.dropped``, by reason). Same seed, same bytes, whatever the executor and the number
+of workers.
 """
 
 from __future__ import annotations
@@ -19,7 +20,8 @@ from bcnav_pipeline.config import Params
 from bcnav_pipeline.data.features import raw_features
 from bcnav_pipeline.data.provenance import stage_provenance
 from bcnav_pipeline.data.writer import write_dataset
-from bcnav_pipeline.demos.planner import DemoJob, DemoOutcome, iter_demo_jobs, outcome_to_episode
+from bcnav_pipeline.demos.planner import DemoJob, DemoOutcome, outcome_to_episode, run_demo_job
+from bcnav_pipeline.parallel import JobRunner
 from bcnav_pipeline.pipeline import Stage, StageContext, StageError
 
 NAME = "generate_planner_demos"
@@ -44,9 +46,10 @@ def run(ctx: StageContext) -> None:
         for suite in p.suites.values()
         for k in range(n)
     ]
-    outcomes = iter_demo_jobs(jobs, workers)
     t0 = time.perf_counter()
-    with ctx.progress("planner demos", total=len(jobs)) as bar:
+    with (JobRunner.from_params(p.parallel, workers) as runner,
+          ctx.progress("planner demos", total=len(jobs)) as bar):
+        outcomes = runner.imap(run_demo_job, jobs)
         for suite_name, suite in p.suites.items():
             done = []
             for outcome in itertools.islice(outcomes, n):
@@ -88,13 +91,13 @@ def _write_suite(ctx: StageContext, suite_name: str, world: str, outcomes: list[
 
 STAGE = Stage(
     name=NAME,
-    # generate.workers is left out on purpose: the data do not depend on it.
+    # generate.workers and parallel are left out on purpose: the data do not depend on them.
     params=("suites", "sim", "actions", "nav", "generate.episodes_per_suite",
             "generate.min_start_goal_distance_m", "generate.seed"),
     inputs=lambda p: [],
     outputs=_outputs,
     code=("bcnav_pipeline.sim", "bcnav_pipeline.nav", "bcnav_pipeline.demos.planner",
           "bcnav_pipeline.actions", "bcnav_pipeline.features", "bcnav_pipeline.worlds",
-          "bcnav_pipeline.data"),
+          "bcnav_pipeline.data", "bcnav_pipeline.parallel"),
     run=run,
 )

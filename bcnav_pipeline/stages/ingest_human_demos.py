@@ -10,24 +10,20 @@ validated before anything is simulated; a bad one fails the stage naming the fil
 
 from __future__ import annotations
 
+import functools
 from pathlib import Path
 
 from bcnav_pipeline.config import Params
 from bcnav_pipeline.data.features import raw_features
 from bcnav_pipeline.data.provenance import stage_provenance
 from bcnav_pipeline.data.writer import write_dataset
-from bcnav_pipeline.demos.jobs import (
-    map_jobs,
-    release_cached,
-    run_episode_job,
-    run_script_job,
-    script_jobs,
-)
+from bcnav_pipeline.demos.jobs import run_episode_job, run_script_job, script_jobs
 from bcnav_pipeline.demos.layout import discover_recordings, read_recording
 from bcnav_pipeline.demos.pose_log import write_pose_log
 from bcnav_pipeline.demos.recording import Recording, RecordingError
 from bcnav_pipeline.demos.scripted import ScriptedDemoError
 from bcnav_pipeline.demos.suite import sort_and_validate
+from bcnav_pipeline.parallel import JobRunner, release_worlds
 from bcnav_pipeline.pipeline import Stage, StageContext, StageInputError
 
 NAME = "ingest_human_demos"
@@ -52,14 +48,14 @@ def _outputs(params: Params) -> list[str]:
     return out
 
 
-def _scripted(ctx: StageContext, suite_name: str) -> list[Recording]:
+def _scripted(ctx: StageContext, runner: JobRunner, suite_name: str) -> list[Recording]:
     p = ctx.params
     jobs = script_jobs(p.suites[suite_name], p)
     ctx.record_seed(f"scripted.{suite_name}", p.ingest.seed)
     recordings = []
     with ctx.progress(f"{suite_name}: scripted demos", total=len(jobs)) as bar:
         try:
-            for rec in map_jobs(run_script_job, jobs, p, p.ingest.workers):
+            for rec in runner.imap(functools.partial(run_script_job, params=p), jobs):
                 recordings.append(rec)
                 bar.advance()
         except ScriptedDemoError as exc:
@@ -91,19 +87,22 @@ def _relative(origin: str, root: Path) -> str:
 
 def run(ctx: StageContext) -> None:
     """Validate, resample and re-simulate human demonstrations (scripted or recorded)."""
+    release_worlds()  # this process's simulations start afresh, as in a new worker
     try:
-        _run(ctx)
+        with JobRunner.from_params(ctx.params.parallel, ctx.params.ingest.workers) as runner:
+            _run(ctx, runner)
     finally:
-        release_cached()
+        release_worlds()
 
 
-def _run(ctx: StageContext) -> None:
+def _run(ctx: StageContext, runner: JobRunner) -> None:
     p = ctx.params
     fps = round(p.sim.control_rate_hz)
     features = raw_features(p.sim.lidar.num_beams)
     checked = {}
     for suite_name, suite in p.suites.items():  # every recording is checked before any work
-        recs = _scripted(ctx, suite_name) if p.ingest.source == "scripted" else _real(ctx, suite_name)
+        recs = (_scripted(ctx, runner, suite_name) if p.ingest.source == "scripted"
+                else _real(ctx, suite_name))
         try:
             checked[suite_name] = sort_and_validate(recs, suite_name, suite, p)
         except RecordingError as exc:
@@ -113,7 +112,7 @@ def _run(ctx: StageContext) -> None:
             name = "human_raw" if kind == "human" else "human_eval_raw"
             with ctx.progress(f"{suite_name}: {name}", total=len(group)) as bar:
                 episodes = []
-                for episode in map_jobs(run_episode_job, group, p, p.ingest.workers):
+                for episode in runner.imap(functools.partial(run_episode_job, params=p), group):
                     episodes.append(episode)
                     bar.advance()
             summary = write_dataset(
@@ -135,6 +134,7 @@ STAGE = Stage(
         "recording", "validate", "resample", "pose_log", "rosbag_log", "layout", "scripted",
         "ingest", "jobs", "suite")),
         "bcnav_pipeline.sim", "bcnav_pipeline.nav", "bcnav_pipeline.worlds",
-        "bcnav_pipeline.features", "bcnav_pipeline.data", "bcnav_pipeline.transforms.segment"),
+        "bcnav_pipeline.features", "bcnav_pipeline.data", "bcnav_pipeline.transforms.segment",
+        "bcnav_pipeline.parallel"),
     run=run,
 )

@@ -7,21 +7,24 @@ on ``datasets/<suite>/planner_raw`` (control frames) ->
 
 from __future__ import annotations
 
-from bcnav_pipeline.pipeline import Stage, StageContext
-from bcnav_pipeline.training.phases import phase_inputs, phase_outputs
-from bcnav_pipeline.training.stage_run import run_phase
+from bcnav_pipeline.pipeline import Stage, StageContext, StageInputError
+from bcnav_pipeline.training.plan import phase_inputs, phase_outputs
+from bcnav_pipeline.training.run_phase import INPUT_ERRORS, run_phase
 
 PHASE = "pretrain"
 
 
 def run(ctx: StageContext) -> None:
     """Pretrain every method on planner data, for each suite and seed."""
-    run_phase(ctx, PHASE)
+    try:
+        run_phase(ctx, PHASE)
+    except INPUT_ERRORS as exc:
+        raise StageInputError(f"{PHASE}: {exc}") from exc
 
 
 STAGE = Stage(
     name="pretrain",
-    # train.workers and train.checkpoint_every_epochs do not change any result: not part of it
+    # no result depends on train.workers, train.checkpoint_every_epochs or parallel: left out
     params=(
         "suites",
         "train.methods",
@@ -35,6 +38,6 @@ STAGE = Stage(
     ),
     inputs=lambda p: phase_inputs(p, PHASE),
     outputs=lambda p: phase_outputs(p, PHASE),
-    code=("bcnav_pipeline.policies", "bcnav_pipeline.training"),
+    code=("bcnav_pipeline.policies", "bcnav_pipeline.training", "bcnav_pipeline.parallel"),
     run=run,
 )

@@ -106,7 +106,7 @@ def epoch_seed(seed: int, epoch: int) -> int:
 
 
 def make_optimizer(policy: TrainablePolicy, learning_rate: float) -> torch.optim.Optimizer:
-    """Adam, fused on CPU where torch supports it (about 2x faster steps than the default)."""
+    """Adam, fused on CPU where torch supports it (faster steps than the default)."""
     params = [p for p in policy.parameters() if p.requires_grad]
     try:
         return torch.optim.Adam(params, lr=learning_rate, fused=True)

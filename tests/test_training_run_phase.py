@@ -1,13 +1,17 @@
-"""Jobs run in a process pool give the same weights as in-process, and report progress."""
+"""Training jobs fanned out: a process pool gives the same weights as this process, progress
+comes per epoch, and the longest jobs are submitted first."""
 
 from __future__ import annotations
 
 import pytest
 import torch
 
+from bcnav_pipeline.benchmarks.synthetic_data import control_episodes, decision_episodes
+from bcnav_pipeline.parallel import longest_first, run_jobs
 from bcnav_pipeline.training import LoopSettings, load_checkpoint, table_from_frames
-from bcnav_pipeline.training.jobs import TrainJob, run_jobs
-from bcnav_pipeline.training.synthetic import control_episodes, decision_episodes
+from bcnav_pipeline.training.job_cost import STEP_SECONDS, estimated_seconds, job_rows
+from bcnav_pipeline.training.plan import TrainJob
+from bcnav_pipeline.training.run_one import run_job_on_table
 
 
 def test_pool_and_in_process_runs_agree(tmp_path):
@@ -22,10 +26,15 @@ def test_pool_and_in_process_runs_agree(tmp_path):
             TrainJob("pfeiffer", "simple", 0, tmp_path / "c", out / "pf", LoopSettings(epochs=1)),
         ]
 
+    def pairs(out):
+        return [(job, tables[job.data_root]) for job in jobs(out)]
+
     ticks: list[int] = []
-    here = run_jobs(jobs(tmp_path / "here"), workers=1, tables=tables, on_epoch=ticks.append)
-    pool = run_jobs(jobs(tmp_path / "pool"), workers=2, tables=tables)
-    assert sum(ticks) == 3
+    pool_ticks: list[int] = []
+    here = run_jobs(run_job_on_table, pairs(tmp_path / "here"), workers=1, on_progress=ticks.append)
+    pool = run_jobs(run_job_on_table, pairs(tmp_path / "pool"), workers=2, costs=[1.0, 2.0],
+                    on_progress=pool_ticks.append)
+    assert sum(ticks) == 3 and sum(pool_ticks) == 3
     assert [(r["method"], r["train_rows"]) for r in here] == [("bc", 12), ("pfeiffer", 16)]
     assert [r["method"] for r in pool] == ["bc", "pfeiffer"]
     for name in ("bc", "pf"):
@@ -35,8 +44,6 @@ def test_pool_and_in_process_runs_agree(tmp_path):
 
 
 def test_longest_jobs_go_first(tmp_path):
-    from bcnav_pipeline.training.jobs import STEP_SECONDS, estimated_seconds, job_rows, longest_first
-
     meta = tmp_path / "urban_train" / "meta"
     meta.mkdir(parents=True)
     (meta / "info.json").write_text('{"total_frames": 7467}')
@@ -51,4 +58,4 @@ def test_longest_jobs_go_first(tmp_path):
     assert [job_rows(j, tables.get(j.data_root)) for j in jobs] == [12, 0, 7467, 3000]
     # 90 epochs x ceil(7467 / 9) = 830 steps x the BC step cost
     assert estimated_seconds(jobs[2]) == pytest.approx(90 * 830 * STEP_SECONDS["BCModel"])
-    assert longest_first(jobs, tables) == [2, 3, 0, 1]
+    assert longest_first([estimated_seconds(j, tables.get(j.data_root)) for j in jobs]) == [2, 3, 0, 1]

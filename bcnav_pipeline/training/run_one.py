@@ -1,8 +1,10 @@
-"""Train one method on one table into one folder: data prep, the loop, checkpoints, the log.
+"""One training run: a method, a table and a folder (or a :class:`~.plan.TrainJob`) -> a
+checkpoint and its log.
 
 The output folder is itself a checkpoint (see :mod:`.checkpoint`) plus ``log.csv`` (one row per
 epoch: losses, accuracy or MAE, samples, seconds). Re-running on a folder that holds a resumable
 checkpoint of the same method and settings continues after its last saved epoch.
+:func:`run_job` is the work unit that :mod:`.run_phase` fans out.
 """
 
 from __future__ import annotations
@@ -14,9 +16,21 @@ import json
 import logging
 from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 import torch
 
+from bcnav_pipeline.constants import (
+    ACTION,
+    OBS_BEARING_STACK,
+    OBS_DISTANCE_STACK,
+    OBS_GOAL,
+    OBS_LIDAR,
+    OBS_LIDAR_STACK,
+    OBS_SEMANTIC,
+    OBS_SEMANTIC_STACK,
+)
+from bcnav_pipeline.parallel import report_progress
 from bcnav_pipeline.policies import PolicyConfig, get_method
 from bcnav_pipeline.policies.policy import Policy, compute_stats, default_config, make_policy
 from bcnav_pipeline.training.checkpoint import (
@@ -27,12 +41,21 @@ from bcnav_pipeline.training.checkpoint import (
     read_checkpoint_config,
     save_checkpoint,
 )
-from bcnav_pipeline.training.data import FrameTable, add_control_stacks, split_by_episode
+from bcnav_pipeline.training.data import (
+    FrameTable,
+    TrainingDataError,
+    add_control_stacks,
+    split_by_episode,
+    table_from_frames,
+)
 from bcnav_pipeline.training.loop import EpochRecord, LoopSettings, fit, make_optimizer
+from bcnav_pipeline.training.plan import TrainJob
 
 logger = logging.getLogger(__name__)
 
 LOG_FILE = "log.csv"
+DECISION_KEYS = [OBS_LIDAR_STACK, OBS_SEMANTIC_STACK, OBS_BEARING_STACK, OBS_DISTANCE_STACK, ACTION]
+CONTROL_KEYS = [OBS_LIDAR, OBS_SEMANTIC, OBS_GOAL, ACTION]
 
 
 @dataclasses.dataclass
@@ -210,3 +233,46 @@ def summary(result: RunResult) -> dict:
             }
         )
     )
+
+
+def load_table(data_root: Path, method: str) -> FrameTable:
+    """The columns ``method`` trains on, read once from a LeRobot dataset folder."""
+    from bcnav_pipeline.data import read_episodes
+
+    keys = DECISION_KEYS if get_method(method).data_rate == "decision" else CONTROL_KEYS
+    try:
+        episodes = read_episodes(Path(data_root), keys=keys)
+        return table_from_frames(episode.frames for episode in episodes)
+    except (ValueError, OSError) as exc:
+        raise TrainingDataError(f"{data_root}: {exc}") from exc
+
+
+def run_job(job: TrainJob, table: FrameTable | None = None) -> dict[str, Any]:
+    """Run ``job`` (reading its data unless ``table`` is given) in this process with
+    ``job.num_threads`` torch threads; returns its summary. Each finished epoch is reported as
+    one unit of progress (:func:`bcnav_pipeline.parallel.report_progress`)."""
+    torch.set_num_threads(job.num_threads)
+    if table is None:
+        table = load_table(job.data_root, job.method)
+    config = None
+    if job.config is not None:
+        config = get_method(job.method).config_cls().from_dict(job.config)
+    result = train_method(
+        job.method,
+        table,
+        job.settings,
+        job.out_dir,
+        config=config,
+        init_checkpoint=job.init_checkpoint,
+        validation_fraction=job.validation_fraction,
+        checkpoint_every=job.checkpoint_every,
+        on_epoch=lambda record: report_progress(1),
+    )
+    return {"suite": job.suite, "method": job.method, "seed": job.seed, **summary(result)}
+
+
+def run_job_on_table(job_and_table: tuple[TrainJob, FrameTable | None]) -> dict[str, Any]:
+    """:func:`run_job` of a ``(job, in-memory table)`` pair (one picklable argument, for
+    fanning out jobs whose data are not in files)."""
+    job, table = job_and_table
+    return run_job(job, table)

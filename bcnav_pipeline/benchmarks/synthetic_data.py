@@ -1,4 +1,5 @@
-"""Synthetic, learnable training data with the real keys and shapes (tests, benchmarks).
+"""Synthetic, learnable training frames with the real keys and shapes: what the training and
+evaluation benchmarks train on (the tests use them too).
 
 The targets depend on the inputs, so a working loop lowers the loss: the waypoint class follows
 the goal bearing, and (v, omega) follow the goal bearing and the range dead ahead.

@@ -1,19 +1,18 @@
 """The two training phases as job lists (what stages ``pretrain`` and ``finetune`` run).
 
-Pure planning: params in, :class:`~bcnav_pipeline.training.jobs.TrainJob` list out; where
-inputs and outputs really live is decided by the caller's ``resolve_input`` / ``resolve_output``
-(a stage passes ``ctx.input_path`` / ``ctx.output_path``).
+Pure planning: params in, :class:`TrainJob` list out; where inputs and outputs really live is
+decided by the caller's ``resolve_input`` / ``resolve_output`` (a stage passes
+``ctx.input_path`` / ``ctx.output_path``).
 """
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 from bcnav_pipeline.policies import get_method
-from bcnav_pipeline.policies.registry import _resolve
-from bcnav_pipeline.training.jobs import TrainJob, phase_settings
 from bcnav_pipeline.training.layout import (
     FINETUNE,
     PRETRAIN,
@@ -21,9 +20,54 @@ from bcnav_pipeline.training.layout import (
     run_dir,
     training_dataset,
 )
+from bcnav_pipeline.training.loop import LoopSettings
 
 PHASES = (PRETRAIN, FINETUNE)
 SOURCE = {PRETRAIN: "planner", FINETUNE: "human"}
+
+
+@dataclasses.dataclass(frozen=True)
+class TrainJob:
+    """One training run (picklable: it is what a worker process receives).
+
+    Attributes:
+        method: registered method name.
+        suite: suite name (for logs and summaries).
+        seed: training seed.
+        data_root: LeRobot dataset folder to train on.
+        out_dir: folder the checkpoint and log are written to.
+        settings: loop hyper-parameters.
+        config: the method's config as a dict (``None``: from ``init_checkpoint`` or defaults).
+        init_checkpoint: checkpoint to initialise from (fine-tuning), or ``None``.
+        validation_fraction: share of episodes held out.
+        checkpoint_every: save a resumable checkpoint every this many epochs.
+        num_threads: torch intra-op threads in the process running the job.
+    """
+
+    method: str
+    suite: str
+    seed: int
+    data_root: Path
+    out_dir: Path
+    settings: LoopSettings
+    config: dict[str, Any] | None = None
+    init_checkpoint: Path | None = None
+    validation_fraction: float = 0.0
+    checkpoint_every: int = 10
+    num_threads: int = 1
+
+
+def phase_settings(phase: Any, method: str, seed: int) -> LoopSettings:
+    """Loop settings of a ``config.TrainPhaseParams`` for ``method`` (the control-frame cap
+    applies to control-rate methods only)."""
+    control = get_method(method).data_rate == "control"
+    return LoopSettings(
+        epochs=phase.epochs,
+        batch_size=phase.batch_size,
+        learning_rate=phase.learning_rate,
+        seed=seed,
+        max_samples_per_epoch=phase.max_control_frames_per_epoch if control else None,
+    )
 
 
 def phase_methods(params: Any, phase: str) -> list[str]:
@@ -68,7 +112,6 @@ def plan_jobs(
     for suite in params.suites:
         for method in phase_methods(params, phase):
             spec = get_method(method)
-            config_cls = _resolve(spec.config)
             for seed in params.train.seeds:
                 init = None
                 if phase == FINETUNE and spec.pretrained and spec.init_from:
@@ -81,7 +124,7 @@ def plan_jobs(
                         data_root=resolve_input(training_dataset(suite, SOURCE[phase], method)),
                         out_dir=resolve_output(run_dir(phase, suite, method, seed)),
                         settings=phase_settings(phase_params, method, seed),
-                        config=None if init else config_cls.from_params(params).to_dict(),
+                        config=None if init else spec.config_cls().from_params(params).to_dict(),
                         init_checkpoint=init,
                         validation_fraction=phase_params.validation_fraction,
                         checkpoint_every=params.train.checkpoint_every_epochs,
