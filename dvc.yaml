@@ -197,7 +197,16 @@ stages:
     - nav
     - features
     - actions
-    - evaluate
+    - evaluate.trials_per_task
+    - evaluate.success_radius_m
+    - evaluate.max_decisions
+    - evaluate.start_jitter_m
+    - evaluate.start_yaw_jitter_rad
+    - evaluate.lidar_noise_std_m
+    - evaluate.seed
+    - evaluate.methods
+    - evaluate.decision_time_s
+    - evaluate.path_resample_points
     - train.seeds
     - train.methods
     outs:

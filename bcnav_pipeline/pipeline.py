@@ -41,6 +41,7 @@ TMP_DIRNAME = ".bcnav-tmp"
 STAGES_DIRNAME = "stages"
 FINGERPRINT_FILE = "fingerprint.json"
 RUN_FILE = "run.json"
+SCRATCH_DIRNAME = ".scratch"
 PLUGINS_ENV = "BCNAV_STAGE_PLUGINS"
 MODULES_ENV = "BCNAV_STAGE_MODULES"
 TRACKED_PACKAGES = (
@@ -372,12 +373,14 @@ class StageContext:
         stage: Stage,
         tmp_root: Path,
         progress: ProgressFactory = log_progress,
+        fingerprint: dict[str, Any] | None = None,
     ) -> None:
         self.project = project
         self.stage = stage
         self.params = project.params
         self.root = project.root
         self.tmp_root = tmp_root
+        self.fingerprint = fingerprint
         self.records: dict[str, Any] = {}
         self.seeds: dict[str, Any] = {}
         self._progress = progress
@@ -400,6 +403,22 @@ class StageContext:
             raise StageError(f"stage {self.stage.name} writes undeclared output {rel}")
         path = self.tmp_root / "new" / rel
         path.parent.mkdir(parents=True, exist_ok=True)
+        return path
+
+    def scratch_dir(self) -> Path:
+        """A folder for work in progress that outlives a killed run (finished jobs, say), at
+        ``stages/<stage>/.scratch/<hash of the fingerprint>/``: a rerun with the same
+        fingerprint finds what the killed run left, a run with another fingerprint gets an
+        empty folder (the others are deleted). :func:`run_stage` deletes it on success."""
+        fingerprint = self.fingerprint or self.project.fingerprint(self.stage)
+        key = _hash_bytes(json.dumps(fingerprint, sort_keys=True).encode())
+        base = self.project.stage_dir(self.stage.name) / SCRATCH_DIRNAME
+        if base.is_dir():
+            for other in base.iterdir():
+                if other.name != key:
+                    shutil.rmtree(other, ignore_errors=True)
+        path = base / key
+        path.mkdir(parents=True, exist_ok=True)
         return path
 
     def record(self, key: str, value: Any) -> None:
@@ -547,7 +566,7 @@ def run_stage(
             raise StageInputError(f"stage {name}: missing input(s) {', '.join(missing_inputs)}{hint}")
         tmp_root = project.root / TMP_DIRNAME / f"{name}-{os.getpid()}-{uuid.uuid4().hex[:8]}"
         tmp_root.mkdir(parents=True)
-        ctx = StageContext(project, stage, tmp_root, progress)
+        ctx = StageContext(project, stage, tmp_root, progress, fingerprint)
         started = dt.datetime.now(dt.timezone.utc)
         t0 = time.perf_counter()
         log.info("%s: running (%s)", name, "; ".join(reasons))
@@ -556,6 +575,7 @@ def run_stage(
             stage.run(ctx)
             _swap_into_place(project, stage, tmp_root)
             _write_json_atomic(project.stage_dir(name) / FINGERPRINT_FILE, fingerprint)
+            shutil.rmtree(project.stage_dir(name) / SCRATCH_DIRNAME, ignore_errors=True)
         except BaseException as exc:  # noqa: BLE001 - recorded, then re-raised
             error = exc
         finally:

@@ -2,21 +2,23 @@
 3 in the test world), ``evaluate.trials_per_task`` seeded trials each, for every training seed
 -> ``stages/evaluate/<suite>/trials.parquet`` and ``datasets/<suite>/eval_rollouts`` (LeRobot,
 one episode per trial). Jobs run on a process pool (``evaluate.workers``) or on Ray
-(``parallel.executor: ray``, ``parallel.ray_address``).
+(``parallel.executor: ray``, ``parallel.ray_address``). Each finished job is kept in the
+stage's scratch folder (keyed by its fingerprint) until the stage succeeds, so a rerun after a
+killed run computes only the jobs that had not finished.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from bcnav_pipeline.config import Params
+from bcnav_pipeline.config import EvaluateParams, Params
 from bcnav_pipeline.data import stage_provenance, write_dataset
 from bcnav_pipeline.evaluation.episodes import ROLLOUT_FEATURES, rollout_episode
 from bcnav_pipeline.evaluation.metrics import average_demonstration
 from bcnav_pipeline.evaluation.plan import checkpoint_dir, evaluable_methods, job_costs, plan_jobs
 from bcnav_pipeline.evaluation.trials import trials_frame
 from bcnav_pipeline.evaluation.worker import run_job
-from bcnav_pipeline.parallel import JobRunner
+from bcnav_pipeline.parallel import JobRunner, ResultStore, map_resumable
 from bcnav_pipeline.pipeline import Stage, StageContext, StageInputError
 from bcnav_pipeline.report.loaders import human_eval_path, load_human_demos, trials_path
 from bcnav_pipeline.training.checkpoint import CheckpointError
@@ -62,13 +64,17 @@ def run(ctx: StageContext) -> None:
         ctx.record("tasks_without_human_demos", [f"{w}/{t}" for w, t in missing])
     ctx.record_seed("evaluate", ev.seed)
     ctx.record_seed("training_seeds", list(p.train.seeds))
+    store = ResultStore(ctx.scratch_dir())
     with (ctx.progress("evaluation jobs", total=len(jobs)) as bar,
           JobRunner.from_params(p.parallel, ev.workers) as runner):
         try:
-            results = runner.map(run_job, jobs, costs=job_costs(jobs),
-                                 on_done=lambda _index, _result: bar.advance())
+            results, resumed = map_resumable(runner, run_job, jobs, store, key=lambda job: job.key,
+                                             costs=job_costs(jobs),
+                                             on_done=lambda _index, _result: bar.advance())
         except CheckpointError as exc:
             raise StageInputError(str(exc)) from None
+    ctx.record("jobs", len(jobs))
+    ctx.record("jobs_resumed", resumed)
     fps = round(p.sim.control_rate_hz)
     for suite in p.suites:
         rollouts = [r for job, rs in zip(jobs, results) if job.suite == suite for r in rs]
@@ -85,8 +91,11 @@ def run(ctx: StageContext) -> None:
 
 STAGE = Stage(
     name=NAME,
-    params=("suites", "sim", "nav", "features", "actions", "evaluate", "train.seeds",
-            "train.methods"),
+    # no result depends on evaluate.workers or parallel: left out (a rerun that resumes a killed
+    # one may use other workers or another executor)
+    params=("suites", "sim", "nav", "features", "actions",
+            *(f"evaluate.{key}" for key in EvaluateParams.model_fields if key != "workers"),
+            "train.seeds", "train.methods"),
     inputs=_inputs,
     outputs=_outputs,
     code=("bcnav_pipeline.evaluation", "bcnav_pipeline.sim", "bcnav_pipeline.nav",
