@@ -33,6 +33,12 @@ stages:
     - bcnav_pipeline/nav/sampling.py
     - bcnav_pipeline/nav/stack.py
     - bcnav_pipeline/numba_compat.py
+    - bcnav_pipeline/parallel/__init__.py
+    - bcnav_pipeline/parallel/backends.py
+    - bcnav_pipeline/parallel/job_runner.py
+    - bcnav_pipeline/parallel/progress.py
+    - bcnav_pipeline/parallel/result_store.py
+    - bcnav_pipeline/parallel/world_cache.py
     - bcnav_pipeline/sim/__init__.py
     - bcnav_pipeline/sim/kinematic.py
     - bcnav_pipeline/sim/robot.py
@@ -109,6 +115,12 @@ stages:
     - bcnav_pipeline/nav/sampling.py
     - bcnav_pipeline/nav/stack.py
     - bcnav_pipeline/numba_compat.py
+    - bcnav_pipeline/parallel/__init__.py
+    - bcnav_pipeline/parallel/backends.py
+    - bcnav_pipeline/parallel/job_runner.py
+    - bcnav_pipeline/parallel/progress.py
+    - bcnav_pipeline/parallel/result_store.py
+    - bcnav_pipeline/parallel/world_cache.py
     - bcnav_pipeline/sim/__init__.py
     - bcnav_pipeline/sim/kinematic.py
     - bcnav_pipeline/sim/robot.py
@@ -265,7 +277,22 @@ stages:
     - bcnav_pipeline/data/validate.py
     - bcnav_pipeline/data/writer.py
     - bcnav_pipeline/features.py
+    - bcnav_pipeline/nav/__init__.py
+    - bcnav_pipeline/nav/costmap.py
+    - bcnav_pipeline/nav/dwa_kernel.py
+    - bcnav_pipeline/nav/footprint.py
+    - bcnav_pipeline/nav/global_planner.py
+    - bcnav_pipeline/nav/grid_dijkstra.py
+    - bcnav_pipeline/nav/local_planner.py
+    - bcnav_pipeline/nav/sampling.py
+    - bcnav_pipeline/nav/stack.py
     - bcnav_pipeline/numba_compat.py
+    - bcnav_pipeline/parallel/__init__.py
+    - bcnav_pipeline/parallel/backends.py
+    - bcnav_pipeline/parallel/job_runner.py
+    - bcnav_pipeline/parallel/progress.py
+    - bcnav_pipeline/parallel/result_store.py
+    - bcnav_pipeline/parallel/world_cache.py
     - bcnav_pipeline/policies/__init__.py
     - bcnav_pipeline/policies/bc/__init__.py
     - bcnav_pipeline/policies/bc/configuration_bc.py
@@ -291,16 +318,22 @@ stages:
     - bcnav_pipeline/policies/policy.py
     - bcnav_pipeline/policies/processor_base.py
     - bcnav_pipeline/policies/registry.py
+    - bcnav_pipeline/sim/__init__.py
+    - bcnav_pipeline/sim/kinematic.py
+    - bcnav_pipeline/sim/robot.py
+    - bcnav_pipeline/sim/scene.py
+    - bcnav_pipeline/sim/sensors.py
+    - bcnav_pipeline/sim/simulation.py
     - bcnav_pipeline/stages/pretrain.py
     - bcnav_pipeline/training/__init__.py
     - bcnav_pipeline/training/checkpoint.py
     - bcnav_pipeline/training/data.py
-    - bcnav_pipeline/training/jobs.py
+    - bcnav_pipeline/training/job_cost.py
     - bcnav_pipeline/training/layout.py
     - bcnav_pipeline/training/loop.py
-    - bcnav_pipeline/training/phases.py
-    - bcnav_pipeline/training/runner.py
-    - bcnav_pipeline/training/stage_run.py
+    - bcnav_pipeline/training/plan.py
+    - bcnav_pipeline/training/run_one.py
+    - bcnav_pipeline/training/run_phase.py
     - bcnav_pipeline/worlds/__init__.py
     - bcnav_pipeline/worlds/builtin/simple_test.yaml
     - bcnav_pipeline/worlds/builtin/simple_train.yaml
@@ -381,7 +414,22 @@ stages:
     - bcnav_pipeline/data/validate.py
     - bcnav_pipeline/data/writer.py
     - bcnav_pipeline/features.py
+    - bcnav_pipeline/nav/__init__.py
+    - bcnav_pipeline/nav/costmap.py
+    - bcnav_pipeline/nav/dwa_kernel.py
+    - bcnav_pipeline/nav/footprint.py
+    - bcnav_pipeline/nav/global_planner.py
+    - bcnav_pipeline/nav/grid_dijkstra.py
+    - bcnav_pipeline/nav/local_planner.py
+    - bcnav_pipeline/nav/sampling.py
+    - bcnav_pipeline/nav/stack.py
     - bcnav_pipeline/numba_compat.py
+    - bcnav_pipeline/parallel/__init__.py
+    - bcnav_pipeline/parallel/backends.py
+    - bcnav_pipeline/parallel/job_runner.py
+    - bcnav_pipeline/parallel/progress.py
+    - bcnav_pipeline/parallel/result_store.py
+    - bcnav_pipeline/parallel/world_cache.py
     - bcnav_pipeline/policies/__init__.py
     - bcnav_pipeline/policies/bc/__init__.py
     - bcnav_pipeline/policies/bc/configuration_bc.py
@@ -407,16 +455,22 @@ stages:
     - bcnav_pipeline/policies/policy.py
     - bcnav_pipeline/policies/processor_base.py
     - bcnav_pipeline/policies/registry.py
+    - bcnav_pipeline/sim/__init__.py
+    - bcnav_pipeline/sim/kinematic.py
+    - bcnav_pipeline/sim/robot.py
+    - bcnav_pipeline/sim/scene.py
+    - bcnav_pipeline/sim/sensors.py
+    - bcnav_pipeline/sim/simulation.py
     - bcnav_pipeline/stages/finetune.py
     - bcnav_pipeline/training/__init__.py
     - bcnav_pipeline/training/checkpoint.py
     - bcnav_pipeline/training/data.py
-    - bcnav_pipeline/training/jobs.py
+    - bcnav_pipeline/training/job_cost.py
     - bcnav_pipeline/training/layout.py
     - bcnav_pipeline/training/loop.py
-    - bcnav_pipeline/training/phases.py
-    - bcnav_pipeline/training/runner.py
-    - bcnav_pipeline/training/stage_run.py
+    - bcnav_pipeline/training/plan.py
+    - bcnav_pipeline/training/run_one.py
+    - bcnav_pipeline/training/run_phase.py
     - bcnav_pipeline/worlds/__init__.py
     - bcnav_pipeline/worlds/builtin/simple_test.yaml
     - bcnav_pipeline/worlds/builtin/simple_train.yaml
@@ -520,11 +574,12 @@ stages:
     - bcnav_pipeline/evaluation/compiled_drive.py
     - bcnav_pipeline/evaluation/controllers.py
     - bcnav_pipeline/evaluation/episodes.py
-    - bcnav_pipeline/evaluation/jobs.py
     - bcnav_pipeline/evaluation/methods.py
     - bcnav_pipeline/evaluation/metrics.py
+    - bcnav_pipeline/evaluation/plan.py
     - bcnav_pipeline/evaluation/rollout.py
     - bcnav_pipeline/evaluation/trials.py
+    - bcnav_pipeline/evaluation/worker.py
     - bcnav_pipeline/features.py
     - bcnav_pipeline/nav/__init__.py
     - bcnav_pipeline/nav/costmap.py
@@ -536,6 +591,12 @@ stages:
     - bcnav_pipeline/nav/sampling.py
     - bcnav_pipeline/nav/stack.py
     - bcnav_pipeline/numba_compat.py
+    - bcnav_pipeline/parallel/__init__.py
+    - bcnav_pipeline/parallel/backends.py
+    - bcnav_pipeline/parallel/job_runner.py
+    - bcnav_pipeline/parallel/progress.py
+    - bcnav_pipeline/parallel/result_store.py
+    - bcnav_pipeline/parallel/world_cache.py
     - bcnav_pipeline/policies/__init__.py
     - bcnav_pipeline/policies/bc/__init__.py
     - bcnav_pipeline/policies/bc/configuration_bc.py
@@ -577,7 +638,8 @@ stages:
     - bcnav_pipeline/training/data.py
     - bcnav_pipeline/training/layout.py
     - bcnav_pipeline/training/loop.py
-    - bcnav_pipeline/training/runner.py
+    - bcnav_pipeline/training/plan.py
+    - bcnav_pipeline/training/run_one.py
     - bcnav_pipeline/transforms/__init__.py
     - bcnav_pipeline/transforms/augment.py
     - bcnav_pipeline/transforms/episodes.py
@@ -597,7 +659,16 @@ stages:
     - nav
     - features
     - actions
-    - evaluate
+    - evaluate.trials_per_task
+    - evaluate.success_radius_m
+    - evaluate.max_decisions
+    - evaluate.start_jitter_m
+    - evaluate.start_yaw_jitter_rad
+    - evaluate.lidar_noise_std_m
+    - evaluate.seed
+    - evaluate.methods
+    - evaluate.decision_time_s
+    - evaluate.path_resample_points
     - train.seeds
     - train.methods
     outs:

@@ -26,7 +26,7 @@ Stage modules need only::
 from bcnav_pipeline.pipeline.context import ProgressBar, ProgressFactory, StageContext, log_progress
 from bcnav_pipeline.pipeline.fingerprint import code_files, code_version, hash_path, stage_fingerprint
 from bcnav_pipeline.pipeline.outputs import TMP_DIRNAME, recover_interrupted
-from bcnav_pipeline.pipeline.project import Project
+from bcnav_pipeline.pipeline.project import SCRATCH_DIRNAME, Project
 from bcnav_pipeline.pipeline.registry import Registry
 from bcnav_pipeline.pipeline.runner import RunResult, run_all, run_stage
 from bcnav_pipeline.pipeline.stage import (
@@ -39,6 +39,7 @@ from bcnav_pipeline.pipeline.stage import (
 from bcnav_pipeline.pipeline.status import StageStatus, stale_reasons, status
 
 __all__ = [
+    "SCRATCH_DIRNAME",
     "TMP_DIRNAME",
     "ProgressBar",
     "ProgressFactory",

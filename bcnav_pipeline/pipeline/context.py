@@ -5,11 +5,12 @@ from __future__ import annotations
 import contextlib
 import logging
 import os
+import shutil
 from collections.abc import Iterable, Iterator, Mapping, Sequence
 from pathlib import Path
 from typing import Any, Protocol
 
-from bcnav_pipeline.pipeline.fingerprint import hash_path
+from bcnav_pipeline.pipeline.fingerprint import hash_json, hash_path
 from bcnav_pipeline.pipeline.outputs import staged_path
 from bcnav_pipeline.pipeline.project import Project
 from bcnav_pipeline.pipeline.stage import Stage, StageError, path_covers, path_within
@@ -88,6 +89,21 @@ class StageContext:
         self._check_output(rel)
         path = staged_path(self.tmp_root, rel)
         path.parent.mkdir(parents=True, exist_ok=True)
+        return path
+
+    def scratch_dir(self) -> Path:
+        """A folder for work in progress that outlives a killed run (finished jobs, say), at
+        ``stages/<stage>/.scratch/<hash of the fingerprint>/``: a rerun with the same
+        fingerprint finds what the killed run left, a run with another fingerprint gets an
+        empty folder (the others are deleted). The runner deletes it when the stage succeeds."""
+        key = hash_json(self._fingerprint)
+        base = self.project.scratch_path(self.stage.name)
+        if base.is_dir():
+            for other in base.iterdir():
+                if other.name != key:
+                    shutil.rmtree(other, ignore_errors=True)
+        path = base / key
+        path.mkdir(parents=True, exist_ok=True)
         return path
 
     def record(self, key: str, value: Any) -> None:

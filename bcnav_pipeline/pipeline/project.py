@@ -27,6 +27,7 @@ from bcnav_pipeline.pipeline.registry import Registry
 log = logging.getLogger(__name__)
 
 STAGES_DIRNAME = "stages"
+SCRATCH_DIRNAME = ".scratch"
 FINGERPRINT_FILE = "fingerprint.json"
 RUN_FILE = "run.json"
 FAILED_FILE = "failed.json"
@@ -46,6 +47,10 @@ class Project:
 
     def fingerprint_path(self, name: str) -> Path:
         return self.stage_dir(name) / FINGERPRINT_FILE
+
+    def scratch_path(self, name: str) -> Path:
+        """``stages/<stage>/.scratch/``: work in progress that outlives a killed run."""
+        return self.stage_dir(name) / SCRATCH_DIRNAME
 
     def run_path(self, name: str) -> Path:
         return self.stage_dir(name) / RUN_FILE

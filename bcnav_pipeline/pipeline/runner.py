@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import dataclasses
 import logging
+import shutil
 import time
 from collections.abc import Callable
 
@@ -95,6 +96,7 @@ def run_stage(
                 duration_s=time.perf_counter() - t0,
             ))
             project.failure_path(name).unlink(missing_ok=True)
+            shutil.rmtree(project.scratch_path(name), ignore_errors=True)
         except BaseException as exc:
             duration_s = time.perf_counter() - t0
             discard(project, stage, tmp_root)

@@ -1,7 +1,6 @@
 """The two training phases as units and job lists (what stages ``pretrain`` and ``finetune`` run).
 
-Pure planning: params in, :class:`PhaseUnit` and :class:`~bcnav_pipeline.training.jobs.TrainJob`
-lists out; where inputs and outputs really live is decided by the caller's ``resolve_input`` /
+Pure planning: params in, :class:`PhaseUnit` and :class:`TrainJob` lists out; where inputs and outputs really live is decided by the caller's ``resolve_input`` /
 ``resolve_output`` (a stage passes ``ctx.input_path`` / ``ctx.output_path``).
 """
 
@@ -13,8 +12,6 @@ from pathlib import Path
 from typing import Any
 
 from bcnav_pipeline.policies import get_method
-from bcnav_pipeline.policies.registry import _resolve
-from bcnav_pipeline.training.jobs import TrainJob, phase_settings
 from bcnav_pipeline.training.layout import (
     FINETUNE,
     PRETRAIN,
@@ -22,6 +19,7 @@ from bcnav_pipeline.training.layout import (
     run_dir,
     training_dataset,
 )
+from bcnav_pipeline.training.loop import LoopSettings
 
 PHASES = (PRETRAIN, FINETUNE)
 SOURCE = {PRETRAIN: "planner", FINETUNE: "human"}
@@ -48,6 +46,52 @@ class PhaseUnit:
     def init_checkpoint(self) -> str | None:
         """The pretrain checkpoint a fine-tuning run starts from, if any."""
         return self.inputs[1] if len(self.inputs) > 1 else None
+
+
+@dataclasses.dataclass(frozen=True)
+class TrainJob:
+    """One training run (picklable: it is what a worker process receives).
+
+    Attributes:
+        method: registered method name.
+        suite: suite name (for logs and summaries).
+        seed: training seed.
+        data_root: LeRobot dataset folder to train on.
+        out_dir: folder the checkpoint and log are written to.
+        settings: loop hyper-parameters.
+        config: the method's config as a dict (``None``: from ``init_checkpoint`` or defaults).
+        init_checkpoint: checkpoint to initialise from (fine-tuning), or ``None``.
+        init_label: how the saved config names ``init_checkpoint`` (its project-relative path).
+        validation_fraction: share of episodes held out.
+        checkpoint_every: save a resumable checkpoint every this many epochs.
+        num_threads: torch intra-op threads in the process running the job.
+    """
+
+    method: str
+    suite: str
+    seed: int
+    data_root: Path
+    out_dir: Path
+    settings: LoopSettings
+    config: dict[str, Any] | None = None
+    init_checkpoint: Path | None = None
+    init_label: str | None = None
+    validation_fraction: float = 0.0
+    checkpoint_every: int = 10
+    num_threads: int = 1
+
+
+def phase_settings(phase: Any, method: str, seed: int) -> LoopSettings:
+    """Loop settings of a ``config.TrainPhaseParams`` for ``method`` (the control-frame cap
+    applies to control-rate methods only)."""
+    control = get_method(method).data_rate == "control"
+    return LoopSettings(
+        epochs=phase.epochs,
+        batch_size=phase.batch_size,
+        learning_rate=phase.learning_rate,
+        seed=seed,
+        max_samples_per_epoch=phase.max_control_frames_per_epoch if control else None,
+    )
 
 
 def phase_methods(params: Any, phase: str) -> list[str]:
@@ -117,7 +161,7 @@ def plan_jobs(
                 data_root=resolve_input(unit.inputs[0]),
                 out_dir=resolve_output(unit.output),
                 settings=phase_settings(phase_params, unit.method, unit.seed),
-                config=None if init else _resolve(spec.config).from_params(params).to_dict(),
+                config=None if init else spec.config_cls().from_params(params).to_dict(),
                 init_checkpoint=resolve_input(init) if init else None,
                 init_label=init,
                 validation_fraction=phase_params.validation_fraction,
