@@ -128,8 +128,12 @@ def test_cli_teleop_headless_records_an_ingestable_recording(tmp_path, monkeypat
     path = tmp_path / "raw/simple_train/human_1/drive1.teleop.parquet"
     table = pd.read_parquet(path)
     assert list(table.columns) == ["t", "x", "y", "yaw", "v", "omega"] and len(table) == 46
-    # human_1 starts at (5.0, 1.5) facing +y: 4.5 s at 0.6 m/s = 2.7 m north.
-    assert table["y"].iloc[-1] == pytest.approx(1.5 + 2.7, abs=1e-6)
+    # human_1 starts facing +y: 4.5 s at 0.6 m/s = 2.7 m north of its start.
+    from bcnav_pipeline.worlds import load_world
+
+    task = load_world("simple_train").tasks["human_1"]
+    assert task.start_yaw_rad == pytest.approx(math.pi / 2, abs=1e-4)
+    assert table["y"].iloc[-1] == pytest.approx(task.start_xy_m[1] + 2.7, abs=1e-6)
     assert "1 segments of 2 m" in result.output
     check = _run("check", str(path), "--world", "simple_train", "--task", "human_1")
     assert check.exit_code == 0 and check.output.startswith("ok: simple_train/human_1")

@@ -34,8 +34,8 @@ def _project(root: Path, seed: int, fail: bool) -> Project:
     return Project(root=root, params=params, registry=Registry([STAGE]))
 
 
-def _found(root: Path) -> list[str]:
-    return json.loads((root / "stages/scratchy/run.json").read_text())["records"]["found"]
+def _found(root: Path, record: str = "failed.json") -> list[str]:
+    return json.loads((root / "stages/scratchy" / record).read_text())["records"]["found"]
 
 
 def _scratch_keys(root: Path) -> list[str]:
@@ -58,6 +58,6 @@ def test_scratch_outlives_a_failed_run_and_goes_on_success(tmp_path) -> None:
     assert _scratch_keys(tmp_path) != first_key
 
     run_stage(_project(tmp_path, seed=2, fail=False), "scratchy")
-    assert _found(tmp_path) == []
+    assert _found(tmp_path, "run.json") == []
     assert not (tmp_path / "stages/scratchy" / SCRATCH_DIRNAME).exists()
     assert json.loads((tmp_path / OUT).read_text()) == {"seed": 2}

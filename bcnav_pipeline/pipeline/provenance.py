@@ -162,10 +162,12 @@ def failure_record(
     reasons: list[str],
     params_files: list[str],
     params: dict[str, Any],
+    records: dict[str, Any],
     started_at: str,
     duration_s: float,
 ) -> dict[str, Any]:
-    """The ``failed.json`` of a failed run."""
+    """The ``failed.json`` of a failed run (``records``: what the stage recorded before it
+    failed)."""
     return {
         "stage": stage,
         "status": "failed",
@@ -175,6 +177,7 @@ def failure_record(
         **code_state(root),
         "params_files": params_files,
         "params": params,
+        "records": records,
         "started_at": started_at,
         "duration_s": round(duration_s, 3),
         "command": sys.argv,

@@ -103,7 +103,8 @@ def run_stage(
             write_json_atomic(project.failure_path(name), failure_record(
                 stage=name, root=project.root, error=exc, reasons=reasons,
                 params_files=[str(p) for p in project.params_files],
-                params=fingerprint["params"], started_at=started_at, duration_s=duration_s,
+                params=fingerprint["params"], records=ctx.records, started_at=started_at,
+                duration_s=duration_s,
             ))
             log.error("%s: failed after %.1f s: %s", name, duration_s, exc)
             raise
