@@ -169,9 +169,8 @@ def test_scan_in_a_builtin_world_sees_the_blue_box():
     from bcnav_pipeline.worlds import load_world
 
     world = load_world("simple_train")
-    task = world.tasks["human_1"]
     with Simulation(world, SimParams()) as sim:
-        sim.set_pose(*task.start_xy_m, task.start_yaw_rad)
+        sim.set_pose(5.0, 1.5, math.pi / 2)
         scan = sim.scan()
     # The blue box (y = 5.0) is 3.5 m ahead of the start (y = 1.5) and target-labelled.
     assert scan.lidar_m[0] == pytest.approx(3.5, abs=1e-2)

@@ -60,16 +60,42 @@ def test_tasks(world):
     assert len(humans) == (3 if world.name.endswith("_train") else 0)
     pairs = [(t.start_xy_m, t.goal_xy_m) for t in world.tasks.values()]
     assert len(set(pairs)) == len(pairs), "no task shared"
-    targets = world.target_obstacles()
     for task_id, task in world.tasks.items():
-        a, b = np.array(task.start_xy_m), np.array(task.goal_xy_m)
-        line = a + np.linspace(0, 1, 400)[:, None] * (b - a)
-        assert distance_to_obstacles_m(line, targets).min() < 1e-6, (
-            f"{world.name}.{task_id}: no target obstacle between start and goal"
-        )
-        ends = np.stack([a, b])
+        ends = np.stack([task.start_xy_m, task.goal_xy_m])
         assert distance_to_obstacles_m(ends, world.obstacles).min() >= MIN_CLEARANCE_M - 1e-9, task_id
         assert task.start_goal_distance_m() >= 6.0
+
+
+def _plain_route(world, task):
+    from bcnav_pipeline.config import Params
+    from bcnav_pipeline.nav.stack import NavStack
+
+    params = Params()
+    planner = NavStack.build(world, params.nav, params.sim).global_planner
+    return planner.plan(np.asarray(task.start_xy_m), np.asarray(task.goal_xy_m))
+
+
+PASS_M = 1.0  # the ordinary route passes an obstacle within this (inflation is 0.55 m)
+
+
+def test_every_task_passes_a_target_on_its_ordinary_route(world):
+    targets = world.target_obstacles()
+    for task_id, task in world.tasks.items():
+        route = _plain_route(world, task)
+        assert distance_to_obstacles_m(route, targets).min() < PASS_M, f"{world.name}.{task_id}"
+
+
+def test_human_tasks_pass_unlabelled_obstacles_as_close_as_targets(world):
+    """Issue 13: the human demonstrations pass ordinary obstacles as well as targets, at the
+    same ordinary-route distance, so the label, not the place, explains the berth."""
+    humans = world.tasks_of_kind("human")
+    if not humans:
+        pytest.skip("a test world has no human tasks")
+    ordinary = tuple(o for o in world.obstacles
+                     if o.label != "wall" and o.label not in world.target_labels)
+    passing = [task_id for task_id, task in humans.items()
+               if distance_to_obstacles_m(_plain_route(world, task), ordinary).min() < PASS_M]
+    assert len(passing) >= 2, passing
 
 
 def test_spawn_regions_are_free(world):

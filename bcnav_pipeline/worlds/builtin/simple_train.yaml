@@ -21,7 +21,7 @@ tasks:
   # Each human task passes an ordinary obstacle (a brick-wall stub or a Jersey barrier end) and
   # the blue box, both at the ordinary route's clearance, so the label explains the berth.
   human_1: {kind: human, start_xy_m: [1.5, 1.3], start_yaw_rad: 1.5708, goal_xy_m: [8.5, 8.0]}
-  human_2: {kind: human, start_xy_m: [9.0, 1.6], start_yaw_rad: 2.36, goal_xy_m: [3.0, 10.5]}
+  human_2: {kind: human, start_xy_m: [8.7, 1.5], start_yaw_rad: 2.36, goal_xy_m: [3.0, 10.5]}
   human_3: {kind: human, start_xy_m: [1.5, 5.0], start_yaw_rad: 0.0, goal_xy_m: [8.6, 10.6]}
   eval_1: {kind: eval, start_xy_m: [8.5, 6.0], start_yaw_rad: 3.1416, goal_xy_m: [1.5, 6.5]}
   eval_2: {kind: eval, start_xy_m: [3.5, 10.5], start_yaw_rad: -1.5708, goal_xy_m: [6.5, 1.5]}
