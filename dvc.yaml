@@ -354,49 +354,17 @@ stages:
     - sim.lidar
     - sim.robot
     outs:
-    - stages/pretrain/simple/bc/seed-0
-    - stages/pretrain/simple/bc/seed-1
-    - stages/pretrain/simple/bc/seed-2
-    - stages/pretrain/simple/bojarski/seed-0
-    - stages/pretrain/simple/bojarski/seed-1
-    - stages/pretrain/simple/bojarski/seed-2
-    - stages/pretrain/simple/pfeiffer/seed-0
-    - stages/pretrain/simple/pfeiffer/seed-1
-    - stages/pretrain/simple/pfeiffer/seed-2
-    - stages/pretrain/urban/bc/seed-0
-    - stages/pretrain/urban/bc/seed-1
-    - stages/pretrain/urban/bc/seed-2
-    - stages/pretrain/urban/bojarski/seed-0
-    - stages/pretrain/urban/bojarski/seed-1
-    - stages/pretrain/urban/bojarski/seed-2
-    - stages/pretrain/urban/pfeiffer/seed-0
-    - stages/pretrain/urban/pfeiffer/seed-1
-    - stages/pretrain/urban/pfeiffer/seed-2
+    - stages/pretrain/simple
+    - stages/pretrain/urban
   finetune:
     cmd: bcnav stage run finetune --force
     deps:
     - datasets/simple/human_train
-    - stages/pretrain/simple/bc/seed-0
-    - stages/pretrain/simple/bc/seed-1
-    - stages/pretrain/simple/bc/seed-2
+    - stages/pretrain/simple
     - datasets/simple/human_raw
-    - stages/pretrain/simple/bojarski/seed-0
-    - stages/pretrain/simple/bojarski/seed-1
-    - stages/pretrain/simple/bojarski/seed-2
-    - stages/pretrain/simple/pfeiffer/seed-0
-    - stages/pretrain/simple/pfeiffer/seed-1
-    - stages/pretrain/simple/pfeiffer/seed-2
     - datasets/urban/human_train
-    - stages/pretrain/urban/bc/seed-0
-    - stages/pretrain/urban/bc/seed-1
-    - stages/pretrain/urban/bc/seed-2
+    - stages/pretrain/urban
     - datasets/urban/human_raw
-    - stages/pretrain/urban/bojarski/seed-0
-    - stages/pretrain/urban/bojarski/seed-1
-    - stages/pretrain/urban/bojarski/seed-2
-    - stages/pretrain/urban/pfeiffer/seed-0
-    - stages/pretrain/urban/pfeiffer/seed-1
-    - stages/pretrain/urban/pfeiffer/seed-2
     - bcnav_pipeline/__init__.py
     - bcnav_pipeline/config.py
     - bcnav_pipeline/constants.py
@@ -491,65 +459,17 @@ stages:
     - sim.lidar
     - sim.robot
     outs:
-    - stages/finetune/simple/bc/seed-0
-    - stages/finetune/simple/bc/seed-1
-    - stages/finetune/simple/bc/seed-2
-    - stages/finetune/simple/bojarski/seed-0
-    - stages/finetune/simple/bojarski/seed-1
-    - stages/finetune/simple/bojarski/seed-2
-    - stages/finetune/simple/pfeiffer/seed-0
-    - stages/finetune/simple/pfeiffer/seed-1
-    - stages/finetune/simple/pfeiffer/seed-2
-    - stages/finetune/simple/bc_human_only/seed-0
-    - stages/finetune/simple/bc_human_only/seed-1
-    - stages/finetune/simple/bc_human_only/seed-2
-    - stages/finetune/urban/bc/seed-0
-    - stages/finetune/urban/bc/seed-1
-    - stages/finetune/urban/bc/seed-2
-    - stages/finetune/urban/bojarski/seed-0
-    - stages/finetune/urban/bojarski/seed-1
-    - stages/finetune/urban/bojarski/seed-2
-    - stages/finetune/urban/pfeiffer/seed-0
-    - stages/finetune/urban/pfeiffer/seed-1
-    - stages/finetune/urban/pfeiffer/seed-2
-    - stages/finetune/urban/bc_human_only/seed-0
-    - stages/finetune/urban/bc_human_only/seed-1
-    - stages/finetune/urban/bc_human_only/seed-2
+    - stages/finetune/simple
+    - stages/finetune/urban
   evaluate:
     cmd: bcnav stage run evaluate --force
     deps:
     - datasets/simple/human_eval_raw
-    - stages/finetune/simple/bc/seed-0
-    - stages/finetune/simple/bc/seed-1
-    - stages/finetune/simple/bc/seed-2
-    - stages/finetune/simple/bojarski/seed-0
-    - stages/finetune/simple/bojarski/seed-1
-    - stages/finetune/simple/bojarski/seed-2
-    - stages/finetune/simple/pfeiffer/seed-0
-    - stages/finetune/simple/pfeiffer/seed-1
-    - stages/finetune/simple/pfeiffer/seed-2
-    - stages/pretrain/simple/bc/seed-0
-    - stages/pretrain/simple/bc/seed-1
-    - stages/pretrain/simple/bc/seed-2
-    - stages/finetune/simple/bc_human_only/seed-0
-    - stages/finetune/simple/bc_human_only/seed-1
-    - stages/finetune/simple/bc_human_only/seed-2
+    - stages/finetune/simple
+    - stages/pretrain/simple
     - datasets/urban/human_eval_raw
-    - stages/finetune/urban/bc/seed-0
-    - stages/finetune/urban/bc/seed-1
-    - stages/finetune/urban/bc/seed-2
-    - stages/finetune/urban/bojarski/seed-0
-    - stages/finetune/urban/bojarski/seed-1
-    - stages/finetune/urban/bojarski/seed-2
-    - stages/finetune/urban/pfeiffer/seed-0
-    - stages/finetune/urban/pfeiffer/seed-1
-    - stages/finetune/urban/pfeiffer/seed-2
-    - stages/pretrain/urban/bc/seed-0
-    - stages/pretrain/urban/bc/seed-1
-    - stages/pretrain/urban/bc/seed-2
-    - stages/finetune/urban/bc_human_only/seed-0
-    - stages/finetune/urban/bc_human_only/seed-1
-    - stages/finetune/urban/bc_human_only/seed-2
+    - stages/finetune/urban
+    - stages/pretrain/urban
     - bcnav_pipeline/__init__.py
     - bcnav_pipeline/actions.py
     - bcnav_pipeline/config.py

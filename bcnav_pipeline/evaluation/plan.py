@@ -41,6 +41,12 @@ def checkpoint_dir(method: str, suite: str, seed: int) -> str | None:
     return None if source is None else run_dir(source[0], suite, source[1], seed)
 
 
+def checkpoint_phase(method: str) -> str | None:
+    """The training phase whose checkpoints a method is evaluated with (``None``: untrained)."""
+    source = CHECKPOINT_OF[method]
+    return None if source is None else source[0]
+
+
 def evaluable_methods(params: Any) -> list[str]:
     """``evaluate.methods`` whose checkpoints the training params produce, in report order."""
     trained = set(params.train.methods)

@@ -15,13 +15,14 @@ from bcnav_pipeline.config import EvaluateParams, Params
 from bcnav_pipeline.data import stage_provenance, write_dataset
 from bcnav_pipeline.evaluation.episodes import ROLLOUT_FEATURES, rollout_episode
 from bcnav_pipeline.evaluation.metrics import average_demonstration
-from bcnav_pipeline.evaluation.plan import checkpoint_dir, evaluable_methods, job_costs, plan_jobs
+from bcnav_pipeline.evaluation.plan import checkpoint_phase, evaluable_methods, job_costs, plan_jobs
 from bcnav_pipeline.evaluation.trials import trials_frame
 from bcnav_pipeline.evaluation.worker import run_job
 from bcnav_pipeline.parallel import JobRunner, ResultStore, map_resumable
 from bcnav_pipeline.pipeline import Stage, StageContext, StageInputError
 from bcnav_pipeline.report.loaders import human_eval_path, load_human_demos, trials_path
 from bcnav_pipeline.training.checkpoint import CheckpointError
+from bcnav_pipeline.training.layout import phase_dir
 
 NAME = "evaluate"
 
@@ -35,10 +36,9 @@ def _inputs(params: Params) -> list[str]:
     for suite in params.suites:
         paths.append(human_eval_path(suite))
         for method in evaluable_methods(params):
-            for seed in params.train.seeds:
-                rel = checkpoint_dir(method, suite, seed)
-                if rel is not None and rel not in paths:
-                    paths.append(rel)
+            phase = checkpoint_phase(method)
+            if phase is not None and phase_dir(phase, suite) not in paths:
+                paths.append(phase_dir(phase, suite))
     return paths
 
 

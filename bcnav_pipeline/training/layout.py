@@ -16,6 +16,12 @@ def run_dir(phase: str, suite: str, method: str, seed: int) -> str:
     return f"stages/{phase}/{suite}/{method}/seed-{seed}"
 
 
+def phase_dir(phase: str, suite: str) -> str:
+    """The folder holding every run of ``phase`` in ``suite`` (one declared output per suite, so
+    the stage's outputs do not change with the methods or seeds it enumerates)."""
+    return f"stages/{phase}/{suite}"
+
+
 def training_dataset(suite: str, source: str, method: str) -> str:
     """``datasets/<suite>/<source>_train`` (decision-rate methods) or ``<source>_raw``."""
     kind = "train" if get_method(method).data_rate == "decision" else "raw"

@@ -15,6 +15,7 @@ from bcnav_pipeline.policies import get_method
 from bcnav_pipeline.training.layout import (
     FINETUNE,
     PRETRAIN,
+    phase_dir,
     pretrain_methods,
     run_dir,
     training_dataset,
@@ -103,12 +104,7 @@ def phase_methods(params: Any, phase: str) -> list[str]:
 
 
 def phase_outputs(params: Any, phase: str) -> list[str]:
-    return [
-        run_dir(phase, suite, method, seed)
-        for suite in params.suites
-        for method in phase_methods(params, phase)
-        for seed in params.train.seeds
-    ]
+    return [phase_dir(phase, suite) for suite in params.suites]
 
 
 def phase_inputs(params: Any, phase: str) -> list[str]:
@@ -120,7 +116,8 @@ def phase_inputs(params: Any, phase: str) -> list[str]:
                 paths.append(data)
             spec = get_method(method)
             if phase == FINETUNE and spec.pretrained and spec.init_from:
-                paths += [run_dir(PRETRAIN, suite, spec.init_from, k) for k in params.train.seeds]
+                if phase_dir(PRETRAIN, suite) not in paths:
+                    paths.append(phase_dir(PRETRAIN, suite))
     return paths
 
 
