@@ -12,7 +12,7 @@ One state s_t is
 :class:`StateStack` stacks the m most recent states (index 0 = current), zero-initialised at the
 start of an episode. :func:`roll_beams` and :func:`rotate_state` produce the features the robot
 would have observed with its heading turned, for the ±45 deg corrective frames (paper §4.2.1).
-Pure numpy, no I/O.
+Numpy (the stack push compiled with numba, :func:`push_state`), no I/O.
 """
 
 from __future__ import annotations
@@ -21,6 +21,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 from bcnav_pipeline.config import FeatureParams
 from bcnav_pipeline.constants import NUM_BEAMS
@@ -193,13 +194,8 @@ class StateStack:
                 f"expected lidar and semantic of shape ({self.num_beams},), got "
                 f"{lidar.shape} and {semantic.shape}"
             )
-        for arr in (self._f_l, self._f_c, self._f_B, self._f_D):
-            arr[1:] = arr[:-1]  # numpy copies overlapping slices as if through a buffer
-        self._f_l[0] = lidar
-        self._f_c[0] = semantic
-        self._f_B[0] = 0.0  # encode_bearing, in place
-        self._f_B[0, bearing_bin(state.bearing_rad, self.bearing_bins)] = 1.0
-        self._f_D[0] = state.distance_m
+        push_state(self._f_l, self._f_c, self._f_B, self._f_D, lidar, semantic,
+                   bearing_bin(state.bearing_rad, self.bearing_bins), float(state.distance_m))
         return self.current() if copy else self.buffers
 
     @property
@@ -211,6 +207,26 @@ class StateStack:
         return StackedState(
             f_l=self._f_l.copy(), f_c=self._f_c.copy(), f_B=self._f_B.copy(), f_D=self._f_D.copy()
         )
+
+
+@njit(cache=True, nogil=True)
+def push_state(f_l: np.ndarray, f_c: np.ndarray, f_B: np.ndarray, f_D: np.ndarray,
+               lidar_m: np.ndarray, semantic: np.ndarray, bearing_bin: int,
+               distance_m: float) -> None:
+    """:meth:`StateStack.push` on the stack's arrays (:attr:`StateStack.buffers`), in place:
+    every slot moves one back (the oldest drops out), then slot 0 takes the state, its bearing
+    one-hot at ``bearing_bin`` and its distance as float32. Compiled, so a compiled policy can
+    push and choose in one call."""
+    for i in range(f_l.shape[0] - 1, 0, -1):
+        f_l[i] = f_l[i - 1]
+        f_c[i] = f_c[i - 1]
+        f_B[i] = f_B[i - 1]
+        f_D[i] = f_D[i - 1]
+    f_l[0] = lidar_m
+    f_c[0] = semantic
+    f_B[0] = 0.0
+    f_B[0, bearing_bin] = 1.0
+    f_D[0] = distance_m
 
 
 def stack_states(

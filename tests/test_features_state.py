@@ -122,6 +122,23 @@ def test_stack_push_without_copy_gives_views_of_the_same_values():
     assert viewing.push(_state(4.0), copy=False).f_D is viewed.f_D  # the stack's own buffer
 
 
+@pytest.mark.parametrize("m", [1, 2, 3])
+def test_stack_push_gives_the_numpy_references_bytes(m):
+    from oracles.stack_push import reference_push
+
+    stack = StateStack(m=m)
+    reference = StateStack(m=m).current()  # zeroed arrays of the same shapes
+    rng = np.random.default_rng(m)
+    for _ in range(40):
+        state = State(rng.uniform(0.0, 30.0, 72), (rng.uniform(size=72) > 0.7).astype(float),
+                      float(rng.uniform(-4.0, 4.0)), float(rng.uniform(0.0, 40.0)))
+        pushed = stack.push(state)
+        reference_push(reference, state)
+        for name in ("f_l", "f_c", "f_B", "f_D"):
+            assert getattr(pushed, name).dtype == np.float32
+            assert getattr(pushed, name).tobytes() == getattr(reference, name).tobytes(), name
+
+
 def test_roll_beams_direction():
     vec = np.zeros(72)
     vec[0] = 1.0  # something dead ahead
