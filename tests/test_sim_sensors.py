@@ -257,7 +257,9 @@ def test_readout_converts_hits_to_ranges_targets_and_seeded_noise(params):
     assert clean.lidar_m.tobytes() == (fractions[:nb] * params.lidar.max_range_m).astype(np.float32).tobytes()
 
 
-def test_readout_without_numba_gives_the_compiled_readouts_bytes(params, monkeypatch):
+def test_readout_gives_the_numpy_references_bytes(params):
+    from oracles.scan_readout import reference_readout
+
     from bcnav_pipeline.sim import sensors
 
     layout = sensors.build_ray_layout(params.lidar, params.semantic, params.robot)
@@ -268,17 +270,18 @@ def test_readout_without_numba_gives_the_compiled_readouts_bytes(params, monkeyp
     hits = tuple((int(u), -1, float(f), (0.0, 0.0, 0.0), (0.0, 0.0, 1.0))
                  for u, f in zip(uids, fractions))
     lut = np.array([False, True, False, True, False])
-    compiled = [caster.readout(hits, lut, 0.7, np.random.default_rng(2)),
-                caster.readout(hits[:layout.num_beams], lut, 0.7, np.random.default_rng(2)),
-                caster.readout(hits, lut)]
-    monkeypatch.setattr(sensors, "AVAILABLE", False)
-    plain = [caster.readout(hits, lut, 0.7, np.random.default_rng(2)),
-             caster.readout(hits[:layout.num_beams], lut, 0.7, np.random.default_rng(2)),
-             caster.readout(hits, lut)]
-    for a, b in zip(compiled, plain):
-        assert a.lidar_m.dtype == np.float32 and a.lidar_m.tobytes() == b.lidar_m.tobytes()
-        assert (a.semantic is None) == (b.semantic is None)
-        if a.semantic is not None:
-            assert a.semantic.tobytes() == b.semantic.tobytes()
-    assert compiled[1].semantic is None
-    assert 0.0 in compiled[0].lidar_m or params.lidar.max_range_m in compiled[0].lidar_m  # clipped
+    cases = [(hits, 0.7, 2), (hits[:layout.num_beams], 0.7, 2), (hits, 0.0, None)]
+    for case_hits, noise, seed in cases:
+        def rng_of(seed=seed):
+            return None if seed is None else np.random.default_rng(seed)
+
+        got = caster.readout(case_hits, lut, noise, rng_of())
+        expected = reference_readout(layout, params.lidar.max_range_m, case_hits, lut, noise,
+                                     rng_of())
+        assert got.lidar_m.dtype == np.float32 and got.lidar_m.tobytes() == expected.lidar_m.tobytes()
+        assert (got.semantic is None) == (expected.semantic is None)
+        if got.semantic is not None:
+            assert got.semantic.tobytes() == expected.semantic.tobytes()
+    noisy = caster.readout(hits, lut, 0.7, np.random.default_rng(2))
+    assert 0.0 in noisy.lidar_m or params.lidar.max_range_m in noisy.lidar_m  # clipped
+    assert caster.readout(hits[:layout.num_beams], lut).semantic is None

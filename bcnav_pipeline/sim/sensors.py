@@ -24,9 +24,9 @@ from itertools import islice
 from operator import itemgetter
 
 import numpy as np
+from numba import njit
 
 from bcnav_pipeline.config import LidarParams, RobotParams, SemanticParams
-from bcnav_pipeline.numba_compat import AVAILABLE, njit
 
 CAMERA_AXES_RAD = (math.pi / 4, 3 * math.pi / 4, -3 * math.pi / 4, -math.pi / 4)
 
@@ -139,27 +139,14 @@ class RayCaster:
         uids = np.fromiter(map(_HIT_UID, hits), dtype=np.int64,
                            count=nb if lidar_only else self.layout.num_rays)
         fractions = np.fromiter(map(_HIT_FRACTION, islice(hits, nb)), dtype=np.float64, count=nb)
-        if AVAILABLE:
-            noise = _NO_NOISE
-            if noise_std_m > 0.0:
-                assert rng is not None
-                noise = rng.normal(0.0, noise_std_m, _count_hits(uids, nb))
-            lidar32, semantic = _assemble(uids, fractions, noise, self.lidar_max_range_m,
-                                          is_target_lut, self.layout.semantic_segment,
-                                          self.layout.num_segments, lidar_only)
-            return Scan(lidar_m=lidar32, semantic=None if lidar_only else semantic)
-        lidar = fractions * self.lidar_max_range_m
+        noise = _NO_NOISE
         if noise_std_m > 0.0:
             assert rng is not None
-            hit = uids[:nb] >= 0
-            lidar[hit] += rng.normal(0.0, noise_std_m, np.count_nonzero(hit))
-            np.clip(lidar, 0.0, self.lidar_max_range_m, out=lidar)
-        if lidar_only:
-            return Scan(lidar_m=lidar.astype(np.float32), semantic=None)
-        semantic = np.zeros(self.layout.num_segments, dtype=np.float32)
-        seen = is_target_lut[uids[nb:] + 1]
-        semantic[self.layout.semantic_segment[seen]] = 1.0
-        return Scan(lidar_m=lidar.astype(np.float32), semantic=semantic)
+            noise = rng.normal(0.0, noise_std_m, _count_hits(uids, nb))
+        lidar32, semantic = _assemble(uids, fractions, noise, self.lidar_max_range_m,
+                                      is_target_lut, self.layout.semantic_segment,
+                                      self.layout.num_segments, lidar_only)
+        return Scan(lidar_m=lidar32, semantic=None if lidar_only else semantic)
 
 
 _NO_NOISE = np.zeros(0)
@@ -178,9 +165,10 @@ def _count_hits(uids: np.ndarray, num_beams: int) -> int:
 def _assemble(uids: np.ndarray, fractions: np.ndarray, noise: np.ndarray, max_range_m: float,
               is_target_lut: np.ndarray, segment: np.ndarray, num_segments: int,
               lidar_only: bool) -> tuple[np.ndarray, np.ndarray]:
-    """:meth:`RayCaster.readout`'s numpy arithmetic in one compiled call (the same floats):
-    ranges plus the noise, in beam order, on the beams that hit, clipped, as float32; the
-    semantic vector (empty when ``lidar_only``). ``noise`` is empty when there is none."""
+    """:meth:`RayCaster.readout`'s arithmetic in one compiled call: ranges plus the noise, in
+    beam order, on the beams that hit, clipped to ``[0, max_range_m]``, as float32; the
+    semantic vector (empty when ``lidar_only``). ``noise`` is empty when there is none. The
+    readable numpy reference is ``tests/oracles/scan_readout.py``."""
     nb = fractions.shape[0]
     lidar = np.empty(nb, dtype=np.float32)
     drawn = 0
