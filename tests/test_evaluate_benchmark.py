@@ -1,16 +1,22 @@
-"""The evaluation benchmark runs and prints its rate figure (not a timing assertion)."""
+"""The evaluation benchmark runs and prints its figures (not a timing assertion)."""
+
+import re
 
 from bcnav_pipeline.benchmarks.evaluate import main
+
+
+def _rates(line: str) -> list[float]:
+    """The ``<number> decision steps/s`` figures of a printed line."""
+    return [float(x.replace(",", "")) for x in re.findall(r"([\d,.]+) decision steps/s", line)]
 
 
 def test_rate_benchmark_prints_the_median_of_its_passes(capsys):
     assert main(["--only", "rate", "--trials", "1", "--worlds", "simple_train",
                  "--repeats", "2"]) == 0
     (line,) = [x for x in capsys.readouterr().out.splitlines() if x.startswith("[rate]")]
-    assert "(median of 2 passes)" in line and "target >= 1,000" in line
-    rate = float(line.split(" decision steps/s")[0].split()[-1].replace(",", ""))
-    passes = line.split("passes: ")[1].split(" /s")[0].split(", ")
-    assert rate > 0 and len(passes) == 2
+    rate = _rates(line)[0]  # (the figure, then the target)
+    passes = [float(x.replace(",", "")) for x in line.split("passes: ")[1].split(" /s")[0].split(", ")]
+    assert rate > 0 and len(passes) == 2 and min(passes) <= rate <= max(passes)
 
 
 def test_breakdown_benchmark_times_every_part(capsys):
@@ -20,4 +26,4 @@ def test_breakdown_benchmark_times_every_part(capsys):
     for name in ("scan", "policy", "goal map", "drive loop", "rest"):
         value = float(parts.split(f"{name} ")[1].split(",")[0].split(";")[0])
         assert value > 0, name
-    assert "Python drive loop instead" in lines[1]
+    assert len(lines) == 2 and _rates(lines[1]) and min(_rates(lines[1])) > 0

@@ -70,9 +70,15 @@ class FakeSim:
                                y + v * self.dt_s * math.sin(mid), th + w * self.dt_s])
         return SimpleNamespace(pose=self._pose.copy(), collided=self.collides(self._pose))
 
-    def scan(self, rng=None):
+    def scan(self, rng=None, pose=None):
         self.scans += 1
         return SimpleNamespace(lidar_m=np.full(72, 10.0), semantic=np.zeros(72))
+
+    def kinematic_model(self):
+        return None  # a motion model of its own: the demonstrator drives through step()
+
+    def adopt_pose(self, pose):
+        raise AssertionError("only for a kinematic model")
 
 
 def _stack():
@@ -110,6 +116,56 @@ def test_demo_reaches_the_goal_through_the_door_and_records_every_frame():
     assert np.abs(f[ACTION][:, 1]).max() <= p.sim.robot.max_yaw_rate_radps + 1e-6
     # decisions are ~2 m apart: a 10 m route takes a handful of them
     assert 3 <= len(dec) <= 12
+
+
+class SteppedSim:
+    """A Simulation that hides its kinematic model, so the demonstrator drives through step(),
+    and scans (with its own generator) before each step, as a robot scans while driving."""
+
+    def __init__(self, sim, rng: np.random.Generator) -> None:
+        self.sim, self.rng, self.scans = sim, rng, []
+
+    def kinematic_model(self):
+        return None
+
+    def step(self, v, w):
+        self.scans.append(self.sim.scan(rng=self.rng))
+        return self.sim.step(v, w)
+
+    def __getattr__(self, name):
+        return getattr(self.sim, name)
+
+
+def test_demo_in_the_simulator_is_the_same_compiled_or_through_step():
+    """The compiled drive with the scans taken afterwards records the frames that driving
+    through Simulation.step records, and the scans are those taken while driving, bit for bit
+    (sensor noise included)."""
+    from bcnav_pipeline.sim import Simulation
+    from bcnav_pipeline.worlds import load_world
+
+    p = Params()
+    world = load_world("simple_train")
+    stack = NavStack.build(world, p.nav, p.sim)
+    sim_params = p.sim.model_copy(update={"lidar": p.sim.lidar.model_copy(
+        update={"noise_std_m": 0.02})})
+    frames = 0
+    with Simulation(world, sim_params, seed=0) as sim:
+        for seed in (3, 4):
+            pair = sample_start_goal(stack, np.random.default_rng(seed), 6.0)
+            stepped_sim = SteppedSim(sim, np.random.default_rng(seed))
+            compiled, stepped = (
+                run_planner_demo(driven, stack, pair.start, pair.goal, p.nav, p.actions,
+                                 rng=np.random.default_rng(seed))
+                for driven in (sim, stepped_sim))
+            assert (compiled.outcome, compiled.decision_frames, compiled.decision_classes) == (
+                stepped.outcome, stepped.decision_frames, stepped.decision_classes)
+            assert compiled.waypoint_outcomes == stepped.waypoint_outcomes
+            for key in compiled.frames:
+                assert compiled.frames[key].tobytes() == stepped.frames[key].tobytes(), key
+            while_driving = np.stack([scan.lidar_m for scan in stepped_sim.scans])
+            assert compiled.frames[OBS_LIDAR].tobytes() == while_driving.tobytes()
+            frames += compiled.num_frames
+    assert frames > 100
 
 
 def test_choose_class_substitutes_a_waypoint_inside_an_obstacle():

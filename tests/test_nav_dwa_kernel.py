@@ -1,6 +1,6 @@
-"""nav/dwa_kernel: the numba fast path of DWAPlanner.command gives the numpy reference's
-commands exactly (same velocities bit for bit, same status), in free space, near walls, with
-pass-through targets and with the goal map."""
+"""nav/dwa_kernel: the compiled scoring behind DWAPlanner.command gives the numpy reference's
+commands exactly (tests/oracles/dwa_scoring.py: same velocities bit for bit, same status), in
+free space, near walls, with pass-through targets and with the goal map."""
 
 from __future__ import annotations
 
@@ -9,14 +9,14 @@ import math
 import numpy as np
 import pytest
 
+from oracles.dwa_scoring import ReferenceDWAPlanner, arc_headings
+
 from bcnav_pipeline.config import Params
 from bcnav_pipeline.nav import dwa_kernel
 from bcnav_pipeline.nav.costmap import Costmap
-from bcnav_pipeline.nav.local_planner import DWAPlanner, arc_headings
+from bcnav_pipeline.nav.local_planner import DWAPlanner
 from bcnav_pipeline.nav.stack import NavStack
 from bcnav_pipeline.worlds.model import Obstacle, SpawnRegion, World
-
-pytestmark = pytest.mark.skipif(not dwa_kernel.AVAILABLE, reason="numba not installed")
 
 WORLD = World(
     name="t", size_xy_m=(10.0, 6.0), target_labels=(), tasks={},
@@ -28,22 +28,13 @@ WORLD = World(
 )
 
 
-def _pair(stack: NavStack) -> tuple[DWAPlanner, DWAPlanner]:
-    fast = stack.local_planner
-    slow = DWAPlanner(fast.costmap, fast.params, fast.robot, fast.control_dt_s,
-                      goal_costmap=fast.goal_costmap, cost_weight=fast.cost_weight,
-                      use_kernel=False)
-    assert fast.use_kernel and not slow.use_kernel
-    return fast, slow
-
-
 @pytest.mark.parametrize("goal_map", [True, False])
 def test_kernel_matches_numpy_reference(goal_map: bool) -> None:
     p = Params()
     stack = NavStack.build(WORLD, p.nav, p.sim)
-    fast, slow = _pair(stack)
-    if not goal_map:
-        fast.goal_costmap = slow.goal_costmap = None
+    goal_costmap = stack.local_planner.goal_costmap if goal_map else None
+    fast = DWAPlanner(stack.costmap, p.nav.local, p.sim.robot, 0.1, goal_costmap=goal_costmap)
+    slow = ReferenceDWAPlanner(fast)
     rng = np.random.default_rng(3)
     statuses = set()
     for case in range(300):
@@ -55,7 +46,7 @@ def test_kernel_matches_numpy_reference(goal_map: bool) -> None:
         through = 0.0 if case % 3 else 1.0
         fast.reset()
         slow.reset()
-        # several ticks per waypoint: the first builds the goal map (numpy), the rest use it
+        # several ticks per waypoint: the first builds the goal map, the rest use it
         for _ in range(3):
             a = fast.command(pose, vel, wp, through)
             b = slow.command(pose, vel, wp, through)
@@ -70,8 +61,7 @@ def _compare_on(costmap: Costmap, goal_costmap: Costmap | None, cases: int, seed
                 lo_xy: tuple[float, float], hi_xy: tuple[float, float]) -> set[str]:
     p = Params()
     fast = DWAPlanner(costmap, p.nav.local, p.sim.robot, 0.1, goal_costmap=goal_costmap)
-    slow = DWAPlanner(costmap, p.nav.local, p.sim.robot, 0.1, goal_costmap=goal_costmap,
-                      use_kernel=False)
+    slow = ReferenceDWAPlanner(fast)
     rng = np.random.default_rng(seed)
     statuses = set()
     for case in range(cases):
@@ -137,7 +127,7 @@ def test_kernel_matches_reference_where_lookups_are_skipped_or_not():
                 lo_xy=(0.0, 0.0), hi_xy=(10.0, 6.0))
 
 
-def test_arc_headings_follow_the_angles_to_rounding():
+def test_reference_arc_headings_follow_the_angles_to_rounding():
     t = 0.1 * np.arange(16)
     omega = np.linspace(-1.9, 1.9, 15)
     for th0 in (-3.1, -0.4, 0.0, 1.2, 3.13):

@@ -17,6 +17,7 @@ from bcnav_pipeline.nav import (
     drive_to_waypoint,
     lookahead_point,
 )
+from bcnav_pipeline.nav.global_planner import window_goal_map
 from bcnav_pipeline.nav.stack import NavStack
 from bcnav_pipeline.worlds.model import Obstacle, SpawnRegion, World
 
@@ -195,14 +196,16 @@ def test_pass_through_waypoint_is_crossed_at_speed():
     assert len(pass_speeds) < len(stop_speeds)
 
 
-def test_goal_map_equals_the_potential_only_global_planner():
-    """The compiled goal map gives GlobalPlanner(potential_only=True)'s floats, snapped goals
-    (inside an obstacle) and goals with nothing traversable near them included."""
-    from bcnav_pipeline.nav import grid_dijkstra
-    from bcnav_pipeline.nav.global_planner import GlobalPlanner, goal_map
+def _scipy_goal_map(window, goal) -> np.ndarray:
+    planner = GlobalPlanner(window, cost_weight=3.0)
+    planner.set_goal(goal)
+    return planner.potential_table
 
-    if not grid_dijkstra.AVAILABLE:
-        pytest.skip("numba not installed")
+
+def test_goal_map_equals_the_global_planners_potential_on_the_window():
+    """The compiled goal map gives the floats of GlobalPlanner's scipy Dijkstra on
+    Costmap.window, snapped goals (inside an obstacle) and goals with nothing traversable near
+    them included."""
     world = make_world([wall("split", 5.0, 2.0, 0.2, 4.0), wall("box", 2.5, 4.0, 0.8, 0.8)])
     p = Params()
     goal_costmap = NavStack.build(world, p.nav, p.sim).local_planner.goal_costmap
@@ -210,23 +213,22 @@ def test_goal_map_equals_the_potential_only_global_planner():
     kinds = set()
     for _ in range(120):
         lo = rng.uniform(0.0, 7.0, 2)
-        window = goal_costmap.window(lo, lo + rng.uniform(0.5, 4.0, 2))
+        hi = lo + rng.uniform(0.5, 4.0, 2)
         goal = lo + rng.uniform(0.0, 4.0, 2)
-        planner = GlobalPlanner(window, cost_weight=3.0, potential_only=True)
-        planner.set_goal(goal)
-        got = goal_map(window, goal, 3.0)
-        assert got.costmap is window
-        np.testing.assert_array_equal(got.potential_table, planner.potential_table)
-        source = planner._source_cell
-        kinds.add("none" if source is None else "goal" if source == planner._flat(goal)
-                  else "snapped")
+        window = goal_costmap.window(lo, hi)
+        got = window_goal_map(goal_costmap, lo, hi, goal, 3.0)
+        assert got.costmap.origin_xy_m == window.origin_xy_m
+        assert got.costmap.cost.shape == window.cost.shape
+        np.testing.assert_array_equal(got.potential_table, _scipy_goal_map(window, goal))
+        at_goal = got.potential_table[window.flat_index(*np.clip(goal, lo, hi - 1e-9))]
+        kinds.add("none" if not np.isfinite(got.potential_table).any()
+                  else "goal" if at_goal == 0.0 else "snapped")
     assert kinds == {"none", "goal", "snapped"}
 
 
-def test_window_goal_map_is_the_goal_map_of_the_window():
-    """The compiled window + potential gives the cells and floats of Costmap.window then
-    goal_map, for windows inside, across and off the map's edges and goals in obstacles."""
-    from bcnav_pipeline.nav.global_planner import goal_map, window_goal_map
+def test_window_goal_map_across_and_off_the_maps_edges():
+    """Windows inside, across and off the map's edges and goals in obstacles: the cells and
+    floats of Costmap.window and the scipy potential."""
     from bcnav_pipeline.worlds import load_world
 
     world = load_world("urban_train")
@@ -237,10 +239,12 @@ def test_window_goal_map_is_the_goal_map_of_the_window():
     for _ in range(60):
         pose = rng.uniform([-3.0, -3.0], [width_m + 3.0, depth_m + 3.0])
         goal = pose + rng.normal(0.0, 2.5, 2)
-        lo = tuple((np.minimum(pose, goal) - 2.0).tolist())
-        hi = tuple((np.maximum(pose, goal) + 2.0).tolist())
-        expected = goal_map(costmap.window(np.array(lo), np.array(hi)), goal, 3.0)
+        lo, hi = np.minimum(pose, goal) - 2.0, np.maximum(pose, goal) + 2.0
+        window = costmap.window(lo, hi)
         got = window_goal_map(costmap, lo, hi, goal, 3.0)
-        assert got.costmap.origin_xy_m == expected.costmap.origin_xy_m
-        assert got.costmap.cost.shape == expected.costmap.cost.shape
-        assert got.potential_table.tobytes() == expected.potential_table.tobytes()
+        assert got.costmap.origin_xy_m == window.origin_xy_m
+        assert got.costmap.cost.shape == window.cost.shape
+        assert got.potential_table.tobytes() == _scipy_goal_map(window, goal).tobytes()
+    with pytest.raises(ValueError, match="not finite"):
+        window_goal_map(costmap, np.array([0.0, np.nan]), np.array([5.0, 5.0]),
+                        np.array([1.0, 1.0]), 3.0)

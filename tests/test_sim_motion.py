@@ -160,3 +160,29 @@ def test_dynamic_mode_detects_wall_contact():
         collided = [sim.step(1.0, 0.0).collided for _ in range(30)]
         assert any(collided)
         assert sim.pose[0] > 0.45  # the wall stopped it
+
+
+def test_kinematic_step_matches_the_reference_step() -> None:
+    from oracles.kinematics import ReferenceFootprintChecker, reference_step
+
+    world = load_world("urban_train")
+    params = SimParams()
+    robot = params.robot
+    checker = ReferenceFootprintChecker(world.obstacles, robot.length_m, robot.width_m)
+    limits = (robot.max_reverse_speed_mps, robot.max_speed_mps, robot.max_yaw_rate_radps)
+    rng = np.random.default_rng(1)
+    collisions = 0
+    with Simulation(world, params) as sim:
+        sim.set_pose(10.0, 15.0, 0.3)
+        pose = tuple(float(c) for c in sim.pose)
+        for k in range(3000):
+            v, w = rng.uniform(-0.6, 1.3), rng.uniform(-2.0, 2.0) * (k % 5 != 0)  # straight too
+            result = sim.step(v, w)
+            pose, collided = reference_step(pose, v, w, sim.dt_s, *limits, checker)
+            assert result.pose.tobytes() == np.array(pose).tobytes()
+            assert result.collided == collided
+            if collided:
+                collisions += 1
+                sim.set_pose(rng.uniform(2.0, 60.0), rng.uniform(2.0, 29.0), 0.0)
+                pose = tuple(float(c) for c in sim.pose)
+    assert collisions > 10

@@ -149,6 +149,24 @@ def test_lidar_noise_seeded_and_misses_stay_at_max_range(params):
     assert float(a.lidar_m.max()) <= params.lidar.max_range_m
 
 
+def test_a_scan_from_a_given_pose_is_the_scan_of_the_robot_there():
+    from bcnav_pipeline.worlds import load_world
+
+    world = load_world("urban_train")
+    task = world.tasks[min(world.tasks_of_kind("eval"))]
+    with Simulation(world, SimParams()) as sim:
+        sim.set_pose(*task.start_xy_m, task.start_yaw_rad)
+        there = sim.pose
+        at_robot = sim.scan(lidar_noise_std_m=0.02, rng=np.random.default_rng(5))
+        sim.set_pose(there[0] + 3.0, there[1], there[2] + 1.0)
+        moved = sim.pose
+        from_pose = sim.scan(lidar_noise_std_m=0.02, rng=np.random.default_rng(5), pose=there)
+        assert sim.pose.tobytes() == moved.tobytes()  # the robot stayed where it was
+        assert sim.scan().lidar_m.tobytes() != from_pose.lidar_m.tobytes()
+    assert from_pose.lidar_m.tobytes() == at_robot.lidar_m.tobytes()
+    assert from_pose.semantic.tobytes() == at_robot.semantic.tobytes()
+
+
 def test_lidar_only_scan_is_the_full_scans_lidar_with_the_same_noise():
     from bcnav_pipeline.worlds import load_world
 

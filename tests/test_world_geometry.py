@@ -78,3 +78,20 @@ def test_sample_spawn_points_lie_in_regions():
     for r in world.spawn_regions:
         inside |= np.all((pts >= r.min_xy_m) & (pts <= r.max_xy_m), axis=1)
     assert pts.shape == (500, 2) and inside.all()
+
+
+def test_footprint_test_matches_the_reference_checker() -> None:
+    from oracles.kinematics import ReferenceFootprintChecker
+
+    world = load_world("urban_train")
+    checker = FootprintCollisionChecker.for_world(world, 0.99, 0.67)
+    reference = ReferenceFootprintChecker(world.obstacles, 0.99, 0.67)
+    rng = np.random.default_rng(0)
+    width, depth = world.size_xy_m
+    hits = 0
+    for _ in range(20_000):
+        x, y, yaw = rng.uniform(-1, width + 1), rng.uniform(-1, depth + 1), rng.uniform(-4, 4)
+        expected = reference.first_hit(x, y, yaw)
+        assert checker.first_hit(x, y, yaw) == expected, (x, y, yaw)
+        hits += expected >= 0
+    assert 1_000 < hits < 19_000  # both outcomes exercised

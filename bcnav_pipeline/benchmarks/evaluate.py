@@ -12,7 +12,8 @@ Usage::
   second and control ticks per second in one process, the median of ``--repeats`` passes.
   Target: >= 1,000 decision steps/s.
 * ``breakdown``: where a bc decision's time goes (scan, policy, goal map, the compiled drive
-  loop, the rest), and the rate with the Python drive loop instead of the compiled one.
+  loop, the rest), and the rate with the drive loop through ``sim.step`` (the loop the dynamic
+  motion model runs) instead of the compiled one.
 * ``scale``: the same jobs through :func:`run_jobs` with 1 and 2 worker processes; speed-up
   (target >= 1.8x).
 * ``paper``: mean wall time per trial of every method on a sample of trials, projected to the
@@ -135,8 +136,9 @@ class _Timer:
 def bench_breakdown(params, checkpoints: Path, trials: int, worlds: list[str]) -> None:
     from unittest import mock
 
-    from bcnav_pipeline.evaluation import compiled_drive, controllers, rollout
+    from bcnav_pipeline.evaluation import controllers, rollout
     from bcnav_pipeline.evaluation.jobs import run_job
+    from bcnav_pipeline.nav import drive
     from bcnav_pipeline.nav.local_planner import DWAPlanner
     from bcnav_pipeline.sim import Simulation
 
@@ -145,15 +147,15 @@ def bench_breakdown(params, checkpoints: Path, trials: int, worlds: list[str]) -
     timers = {
         "scan": _Timer(Simulation.scan),
         "policy": _Timer(controllers.PolicyChooser.push_and_choose),
-        "goal map": _Timer(DWAPlanner._ensure_goal_map),
-        "drive loop": _Timer(compiled_drive.drive_kinematic),
+        "goal map": _Timer(DWAPlanner.goal_potential),
+        "drive loop": _Timer(drive.kinematic_drive_loop),
     }
     with (mock.patch.object(Simulation, "scan", lambda self, *a, **k: timers["scan"](self, *a, **k)),
           mock.patch.object(controllers.PolicyChooser, "push_and_choose",
                             lambda self, *a: timers["policy"](self, *a)),
-          mock.patch.object(DWAPlanner, "_ensure_goal_map",
+          mock.patch.object(DWAPlanner, "goal_potential",
                             lambda self, *a: timers["goal map"](self, *a)),
-          mock.patch.object(compiled_drive, "drive_kinematic", timers["drive loop"])):
+          mock.patch.object(drive, "kinematic_drive_loop", timers["drive loop"])):
         t = time.perf_counter()
         results = [run_job(j) for j in jobs]
         wall = time.perf_counter() - t
@@ -168,8 +170,9 @@ def bench_breakdown(params, checkpoints: Path, trials: int, worlds: list[str]) -
         t = time.perf_counter()
         results = [run_job(j) for j in jobs]
         python_wall = time.perf_counter() - t
-    print(f"[breakdown] Python drive loop instead: {decisions / python_wall:,.1f} decision steps/s "
-          f"(compiled, timers off: see [rate]; with timers {decisions / wall:,.1f})")
+    print(f"[breakdown] drive loop through sim.step instead (the dynamic model's): "
+          f"{decisions / python_wall:,.1f} decision steps/s (compiled, timers off: see [rate]; "
+          f"with timers {decisions / wall:,.1f})")
 
 
 def bench_scale(params, checkpoints: Path, trials: int, worlds: list[str]) -> None:

@@ -47,8 +47,8 @@ from bcnav_pipeline.constants import (
     WAYPOINT_CLASS,
 )
 from bcnav_pipeline.features import goal_features
+from bcnav_pipeline.nav.drive import Drivable, DriveResult, drive_in
 from bcnav_pipeline.nav.global_planner import NoPathError, lookahead_point
-from bcnav_pipeline.nav.local_planner import drive_to_waypoint
 from bcnav_pipeline.nav.stack import NavStack
 
 if TYPE_CHECKING:
@@ -62,14 +62,15 @@ Outcome = Literal["success", "collision", "decision_budget", "no_path", "stuck"]
 MAX_BLOCKED_IN_PLACE = 12
 
 
-class SimLike(Protocol):
-    """What the demonstrator needs from :class:`bcnav_pipeline.sim.Simulation`."""
+class SimLike(Drivable, Protocol):
+    """What the demonstrator needs from :class:`bcnav_pipeline.sim.Simulation`: a
+    :class:`~bcnav_pipeline.nav.drive.Drivable` it can place and scan."""
 
     def set_pose(self, x_m: float, y_m: float, yaw_rad: float) -> Any: ...
     @property
     def pose(self) -> np.ndarray: ...  # (3,) x, y, yaw
-    def step(self, v_mps: float, omega_radps: float) -> Any: ...  # .pose, .collided
-    def scan(self, rng: np.random.Generator | None = None) -> Any: ...  # .lidar_m, .semantic
+    def scan(self, rng: np.random.Generator | None = None,
+             pose: np.ndarray | None = None) -> Any: ...  # .lidar_m, .semantic
 
 
 @dataclass
@@ -138,33 +139,34 @@ def waypoint_is_free(stack: NavStack, waypoint_xy_m: np.ndarray) -> bool:
 
 
 class _Recorder:
-    def __init__(self) -> None:
-        self.rows: dict[str, list[np.ndarray]] = {
-            OBS_STATE: [], OBS_LIDAR: [], OBS_SEMANTIC: [], OBS_GOAL: [], ACTION: [],
-            WAYPOINT_CLASS: [],
-        }
+    """The demonstration's control frames (DESIGN §2 raw keys), row by row."""
 
-    def add(self, pose: np.ndarray, scan: Any, goal_xy: np.ndarray, v: float, w: float,
-            cls: int) -> None:
-        bearing, distance = goal_features(pose, goal_xy)
-        self.rows[OBS_STATE].append(np.asarray(pose, dtype=np.float32))
-        self.rows[OBS_LIDAR].append(np.asarray(scan.lidar_m, dtype=np.float32))
-        self.rows[OBS_SEMANTIC].append(np.asarray(scan.semantic, dtype=np.float32))
-        self.rows[OBS_GOAL].append(np.array([bearing, distance], dtype=np.float32))
-        self.rows[ACTION].append(np.array([v, w], dtype=np.float32))
-        self.rows[WAYPOINT_CLASS].append(np.array([cls], dtype=np.int64))
+    KEYS = (OBS_STATE, OBS_LIDAR, OBS_SEMANTIC, OBS_GOAL, ACTION, WAYPOINT_CLASS)
+
+    def __init__(self) -> None:
+        self.rows: dict[str, list[np.ndarray]] = {key: [] for key in self.KEYS}
+
+    def add_drive(self, sim: SimLike, start: np.ndarray, drive: DriveResult, goal_xy: np.ndarray,
+                  cls: int, rng: np.random.Generator | None) -> None:
+        """A frame per control step of ``drive``: the pose before the step, scanned there
+        (a scan depends on the pose alone, and the scans draw sensor noise in frame order, as
+        if taken while driving), the goal features there, the command sent and the class."""
+        before = np.concatenate([start[None], drive.poses[:-1]])
+        for pose, command in zip(before, drive.commands):
+            scan = sim.scan(pose=pose) if rng is None else sim.scan(rng=rng, pose=pose)
+            values = (pose, scan.lidar_m, scan.semantic, goal_features(pose, goal_xy), command)
+            for key, value in zip(self.KEYS, values):
+                self.rows[key].append(np.asarray(value, dtype=np.float32))
+            self.rows[WAYPOINT_CLASS].append(np.array([cls], dtype=np.int64))
 
     def __len__(self) -> int:
         return len(self.rows[ACTION])
 
     def arrays(self, num_beams: int) -> dict[str, np.ndarray]:
-        empty = {OBS_STATE: (3,), OBS_LIDAR: (num_beams,), OBS_SEMANTIC: (num_beams,),
-                 OBS_GOAL: (2,), ACTION: (2,), WAYPOINT_CLASS: (1,)}
-        out = {}
-        for key, rows in self.rows.items():
-            dtype = np.int64 if key == WAYPOINT_CLASS else np.float32
-            out[key] = np.stack(rows) if rows else np.zeros((0, *empty[key]), dtype=dtype)
-        return out
+        widths = dict(zip(self.KEYS, (3, num_beams, num_beams, 2, 2, 1)))
+        return {key: np.stack(rows) if rows else np.zeros(
+                    (0, widths[key]), dtype=np.int64 if key == WAYPOINT_CLASS else np.float32)
+                for key, rows in self.rows.items()}
 
 
 def run_planner_demo(
@@ -217,21 +219,13 @@ def run_planner_demo(
         waypoint = class_to_world_waypoint(cls, pose, actions)
         decision_frames.append(len(rec))
         decision_classes.append(cls)
-        frames_before = len(rec)
-
-        def step(v: float, w: float, _cls: int = cls) -> tuple[np.ndarray, bool]:
-            scan = sim.scan() if rng is None else sim.scan(rng=rng)
-            rec.add(_pose_array(sim.pose), scan, goal, v, w, _cls)
-            stepped = sim.step(v, w)
-            return _pose_array(stepped.pose), bool(stepped.collided)
-
-        result = drive_to_waypoint(
-            stack.local_planner, waypoint, pose, velocity, step, stop=at_goal,
-            pass_through_m=nav.waypoint_pass_through_m,
-        )
+        result = drive_in(sim, stack.local_planner, waypoint, pose, velocity, stop_xy_m=goal,
+                          stop_radius_m=nav.goal_tolerance_m,
+                          pass_through_m=nav.waypoint_pass_through_m)
+        rec.add_drive(sim, pose, result, goal, cls, rng)
         waypoint_outcomes[result.outcome] = waypoint_outcomes.get(result.outcome, 0) + 1
         pose, velocity = result.pose, result.velocity
-        if len(rec) == frames_before:  # the decision produced no frame: not a decision
+        if not result.ticks:  # the decision produced no frame: not a decision
             decision_frames.pop()
             decision_classes.pop()
         if result.outcome == "collided":

@@ -26,7 +26,7 @@ from bcnav_pipeline.actions import robot_point_to_world, robot_waypoints
 from bcnav_pipeline.config import ActionParams, EvaluateParams, FeatureParams
 from bcnav_pipeline.evaluation.controllers import VelocityController, WaypointChooser
 from bcnav_pipeline.features import State, StateStack, goal_features
-from bcnav_pipeline.nav.local_planner import drive_to_waypoint
+from bcnav_pipeline.nav.drive import drive_in
 from bcnav_pipeline.nav.stack import NavStack
 from bcnav_pipeline.worlds import Task, World
 from bcnav_pipeline.worlds.geometry import distance_to_obstacles_m
@@ -133,25 +133,18 @@ def run_waypoint_trial(
     goal_xy: np.ndarray,
     settings: RolloutSettings,
     noise_rng: np.random.Generator,
-    compiled: bool | None = None,
+    compiled: bool = True,
 ) -> TrialOutcome:
     """A trial of a waypoint method: decisions until success, collision or the budget.
 
-    ``compiled`` (None: when supported) drives each waypoint with
-    :func:`bcnav_pipeline.evaluation.compiled_drive.drive` instead of the Python
-    ``drive_to_waypoint`` loop (same trajectory, ~5x cheaper); False forces the Python loop."""
-    from bcnav_pipeline.evaluation import compiled_drive
-
-    use_compiled = compiled is not False and compiled_drive.supported(sim, stack.local_planner)
-    model = sim.kinematic_model() if use_compiled else None
+    Each waypoint is driven by :func:`bcnav_pipeline.nav.drive.drive_in` (``compiled=False``
+    drives the kinematic model through ``sim.step`` too; the trajectory is the same)."""
     goal = np.asarray(goal_xy, dtype=np.float64)
     sim.set_pose(*start)
     pose = _pose(sim)
-    # the trajectory in pieces, one per drive (a pose or command list of rows otherwise)
+    # the trajectory in pieces, one per drive
     pose_chunks: list[np.ndarray] = [pose.copy()[None]]
     command_chunks: list[np.ndarray] = []
-    poses: list[np.ndarray] = []
-    commands: list[tuple[float, float]] = []
     states = StateStack.from_params(settings.features)
     chooser.reset()
     # the stack push and the policy in one compiled call, when the chooser has one
@@ -162,13 +155,6 @@ def run_waypoint_trial(
 
     def at_goal(p: np.ndarray) -> bool:
         return math.hypot(gx - p[0], gy - p[1]) <= radius_m
-
-    def step(v: float, w: float) -> tuple[np.ndarray, bool]:
-        result = sim.step(v, w)
-        p = np.asarray(result.pose, dtype=np.float64)
-        poses.append(p.copy())
-        commands.append((v, w))
-        return p, bool(result.collided)
 
     collided = False
     decisions = 0
@@ -191,23 +177,12 @@ def run_waypoint_trial(
         px, py = robot_wps[cls]
         waypoint = np.array(robot_point_to_world(px, py, float(pose[0]), float(pose[1]),
                                                  float(pose[2])))
-        if model is not None:
-            follow = compiled_drive.drive(stack.local_planner, model, waypoint, pose, velocity,
-                                          stop_xy_m=goal, stop_radius_m=radius_m)
-            if len(follow.poses):
-                pose_chunks.append(follow.poses)
-                command_chunks.append(follow.commands)
-                sim.adopt_pose(follow.poses[-1])
-            result = follow.result
-        else:
-            result = drive_to_waypoint(stack.local_planner, waypoint, pose, velocity, step,
-                                       stop=at_goal)
-            if poses:
-                pose_chunks.append(np.asarray(poses))
-                command_chunks.append(np.asarray(commands, dtype=np.float64).reshape(-1, 2))
-                poses.clear()
-                commands.clear()
-        pose, velocity = np.asarray(result.pose, dtype=np.float64), result.velocity
+        result = drive_in(sim, stack.local_planner, waypoint, pose, velocity, stop_xy_m=goal,
+                          stop_radius_m=radius_m, compiled=compiled)
+        if result.ticks:
+            pose_chunks.append(result.poses)
+            command_chunks.append(result.commands)
+        pose, velocity = result.pose, result.velocity
         if result.outcome == "collided":
             collided = True
             break

@@ -27,6 +27,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from functools import cached_property
+from typing import NamedTuple
 
 import numpy as np
 from scipy import ndimage
@@ -39,6 +40,18 @@ LETHAL = 254
 INSCRIBED = 253
 MAX_NON_OBSTACLE = 252
 FREE = 0
+
+
+class GridLookup(NamedTuple):
+    """:meth:`Costmap.flat_index`'s constants, for compiled lookups: a point ``(x, y)`` lies in
+    cell ``(ix, iy) = floor(((x, y) - origin) * inv_resolution_per_m)``, flat index
+    ``iy * nx + ix`` on the grid, the tables' sentinel ``nx * ny`` off it."""
+
+    inv_resolution_per_m: float
+    origin_x_m: float
+    origin_y_m: float
+    nx: int
+    ny: int
 
 
 @dataclass(frozen=True)
@@ -90,6 +103,12 @@ class Costmap:
     @cached_property
     def clearance_table(self) -> np.ndarray:
         return np.append(self.clearance_m.ravel(), np.float32(0.0))
+
+    @cached_property
+    def lookup(self) -> GridLookup:
+        ny, nx = self.cost.shape
+        return GridLookup(1.0 / self.resolution_m, float(self.origin_xy_m[0]),
+                          float(self.origin_xy_m[1]), int(nx), int(ny))
 
     def flat_index(self, x_m: np.ndarray, y_m: np.ndarray) -> np.ndarray:
         """Flat cell index of points (any shape); points off the map get the sentinel

@@ -1,22 +1,27 @@
-"""Optional numba fast path of :meth:`DWAPlanner.command` (one control tick's scoring).
+"""The DWA local planner's per-tick scoring, compiled (numba).
 
-:func:`score_tick` rolls out every sampled ``(v, omega)`` arc, looks up footprint clearance,
-goal distance and cost, and returns the selected sample, in one compiled loop. It mirrors
-the numpy reference in :mod:`bcnav_pipeline.nav.local_planner` operation by operation (same
-formulas, same float32 comparisons, first minimum on ties), so both give identical commands;
-``tests/test_nav_dwa_kernel.py`` checks that. It leaves out only work whose result cannot
-change the choice: lookups bounded by the clearance field (:func:`clearance_bounds`) and the
-heading term of arcs whose score without it is already too high. ``AVAILABLE`` is
-False when numba is not installed; the planner then uses the numpy reference.
+:func:`score_tick` samples the dynamic window, rolls out every sampled ``(v, omega)`` arc,
+looks up footprint clearance, goal distance and cost, and returns the chosen command, in one
+compiled loop (the score is described in :mod:`bcnav_pipeline.nav.local_planner`). It reads two
+named structures: :class:`DWAScorer`, what is fixed for a planner on its costmap
+(:attr:`DWAPlanner.scorer`), and :class:`GoalPotential`, the scoring target's goal map.
+
+It computes what the readable numpy reference ``tests/oracles/dwa_scoring.py`` computes,
+operation by operation (same formulas, same float32 comparisons, first minimum on ties), so both
+give identical commands (``tests/test_nav_dwa_kernel.py``), but leaves out work whose result
+cannot change the choice: lookups bounded by the clearance field (:func:`clearance_bounds`) and
+the heading term of arcs whose score without it is already too high.
 """
 
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
+from numba import njit
 
-from bcnav_pipeline.numba_compat import AVAILABLE, njit  # noqa: F401 (AVAILABLE: re-exported)
+from bcnav_pipeline.nav.costmap import GridLookup
 
 BLOCKED = -1
 NO_MOVE = -2
@@ -25,39 +30,107 @@ _SKIP_MARGIN_M = 1e-6  # rounding margin of the lookup-skipping bounds [m]
 _OCTILE_PER_EUCLID = math.sqrt(4.0 - 2.0 * math.sqrt(2.0))
 
 
+class DWAScorer(NamedTuple):
+    """What :func:`score_tick` reads that is fixed for a planner on its costmap."""
+
+    # the dynamic window: what the limits allow within one control period
+    control_dt_s: float
+    max_speed_mps: float
+    max_reverse_speed_mps: float
+    max_yaw_rate_radps: float
+    max_accel_mps2: float
+    max_yaw_accel_radps2: float
+    linear_grid: np.ndarray  # (S,) each sample's place between the window's v bounds, 0..1
+    angular_grid: np.ndarray  # (S,) its place between the omega bounds, -1..1
+    angular_samples: int  # omega samples per v sample (the grids repeat them for every v)
+    # the arcs and the footprint's covering circles
+    rollout_t_s: np.ndarray  # (K,) 0, dt, ..., the rollout horizon
+    circle_offsets_m: np.ndarray  # (C,) x offsets of the circles in the robot frame
+    centre_circle: int  # the circle at the robot's origin (its cell gives the cost), -1: none
+    circle_radius_m: float
+    required_clearance_m: float  # circle radius + padding
+    # the costmap: Costmap.clearance_table, cost_table, lookup; clearance_bounds
+    clearance_table: np.ndarray
+    cost_table: np.ndarray
+    grid: GridLookup
+    lip: float
+    zero_cost_m: float
+    # the score
+    goal_tolerance_m: float
+    path_distance_bias: float
+    heading_bias: float
+    obstacle_cost_bias: float
+    stuck_speed_mps: float  # a command slower than this in v and omega does not move
+
+
+class GoalPotential(NamedTuple):
+    """A scoring target's goal map as :func:`score_tick` reads it: the cost-to-go per flat cell
+    of a window (plus a trailing inf) and the window's lookup; ``active`` False: the goal
+    distance is Euclidean."""
+
+    active: bool
+    table: np.ndarray
+    grid: GridLookup
+
+
+NO_GOAL_POTENTIAL = GoalPotential(False, np.full(1, np.inf), GridLookup(1.0, 0.0, 0.0, 0, 0))
+NO_GOAL_POTENTIAL.table.flags.writeable = False
+
+
 @njit(cache=True, nogil=True)
-def _flat(x: float, y: float, inv: float, ox: float, oy: float, nx: int, ny: int) -> int:
+def _pymax(a: float, b: float) -> float:
+    # Python's max(a, b): the first argument unless the second is strictly greater
+    return b if b > a else a  # noqa: FURB136 (max(a, b) in numba may pick the other zero)
+
+
+@njit(cache=True, nogil=True)
+def _pymin(a: float, b: float) -> float:
+    return b if b < a else a  # noqa: FURB136
+
+
+@njit(cache=True, nogil=True)
+def _flat(x: float, y: float, grid: GridLookup) -> int:
     # Costmap.flat_index for one point (same arithmetic: +1 then -1 turns truncation into floor).
-    ix = np.int64((x - ox) * inv + 1.0) - 1
-    iy = np.int64((y - oy) * inv + 1.0) - 1
-    if ix < 0 or ix >= nx or iy < 0 or iy >= ny:
-        return nx * ny
-    return iy * nx + ix
+    ix = np.int64((x - grid.origin_x_m) * grid.inv_resolution_per_m + 1.0) - 1
+    iy = np.int64((y - grid.origin_y_m) * grid.inv_resolution_per_m + 1.0) - 1
+    if ix < 0 or ix >= grid.nx or iy < 0 or iy >= grid.ny:
+        return grid.nx * grid.ny
+    return iy * grid.nx + ix
 
 
 @njit(cache=True, nogil=True)
-def score_tick(
-    x0: float, y0: float, th0: float, lin: np.ndarray, ang: np.ndarray,
-    v_lo: float, v_hi: float, w_lo: float, w_hi: float, v: np.ndarray, w: np.ndarray,
-    t: np.ndarray,
-    off: np.ndarray, clear_tab: np.ndarray, cost_tab: np.ndarray,
-    inv: float, ox: float, oy: float, nx: int, ny: int, lip: float, zero_cost_m: float,
-    gx: float, gy: float, use_pot: bool, pot_tab: np.ndarray,
-    pinv: float, pox: float, poy: float, pnx: int, pny: int,
-    required_m: float, circle_m: float, tol_m: float,
-    path_bias: float, heading_bias: float, obstacle_bias: float, centre: int,
-    stuck: float, n_ang: int,
-) -> int:
-    """Index of the chosen sample, ``BLOCKED`` (no admissible arc at all) or ``NO_MOVE``
-    (the best admissible arc does not move). Fills ``v``, ``w`` with the window's samples
-    (``DWAPlanner._window`` from its bounds and the unit grids ``lin``, ``ang``).
+def score_tick(x0: float, y0: float, th0: float, v_mps: float, omega_radps: float, gx: float,
+               gy: float, scorer: DWAScorer, goal: GoalPotential) -> tuple[int, float, float]:
+    """``(sample, v, omega)``: the chosen sample of the dynamic window around the executed
+    ``(v_mps, omega_radps)`` at pose ``(x0, y0, th0)`` for the scoring target ``(gx, gy)``
+    and its command, or ``(BLOCKED, 0, 0)`` (no admissible arc at all) or ``(NO_MOVE, 0, 0)``
+    (the best admissible arc does not move).
 
-    ``lip`` and ``zero_cost_m`` (:func:`clearance_bounds`) let it skip lookups whose outcome
-    is already known: a circle's clearance only matters through ``>=`` comparisons with the two
-    thresholds, and a cell's clearance bounds that of every cell within reach, so a footprint
-    whose centre cell is clear enough passes without its other circles being looked up, and
-    when the start cell is clear enough every arc passes (and, past ``zero_cost_m``, costs 0)
-    without any lookup. Same result, fewer lookups in open space."""
+    The clearance field bounds (``scorer.lip``, ``scorer.zero_cost_m``) let it skip lookups
+    whose outcome is already known: a circle's clearance only matters through ``>=``
+    comparisons with the two thresholds, and a cell's clearance bounds that of every cell
+    within reach, so a footprint whose centre cell is clear enough passes without its other
+    circles being looked up, and when the start cell is clear enough every arc passes (and,
+    past ``zero_cost_m``, costs 0) without any lookup. Same result, fewer lookups in open
+    space."""
+    sc = scorer
+    lin, ang, t, off = sc.linear_grid, sc.angular_grid, sc.rollout_t_s, sc.circle_offsets_m
+    clear_tab, cost_tab, grid, lip = sc.clearance_table, sc.cost_table, sc.grid, sc.lip
+    centre, n_ang, tol_m = sc.centre_circle, sc.angular_samples, sc.goal_tolerance_m
+    use_pot, pot_tab, pot_grid = goal.active, goal.table, goal.grid
+    # the dynamic window (Python's max/min tie rules, like the reference)
+    dt_c = sc.control_dt_s
+    v_lo = _pymax(-sc.max_reverse_speed_mps, v_mps - sc.max_accel_mps2 * dt_c)
+    v_hi = _pymin(sc.max_speed_mps, v_mps + sc.max_accel_mps2 * dt_c)
+    w_lo = _pymax(-sc.max_yaw_rate_radps, omega_radps - sc.max_yaw_accel_radps2 * dt_c)
+    w_hi = _pymin(sc.max_yaw_rate_radps, omega_radps + sc.max_yaw_accel_radps2 * dt_c)
+    v = np.empty(lin.shape[0])
+    w = np.empty(lin.shape[0])
+    inv, ox, oy, nx, ny = (grid.inv_resolution_per_m, grid.origin_x_m, grid.origin_y_m, grid.nx,
+                           grid.ny)
+    required_m, circle_m, zero_cost_m = sc.required_clearance_m, sc.circle_radius_m, sc.zero_cost_m
+    path_bias, heading_bias = sc.path_distance_bias, sc.heading_bias
+    obstacle_bias, stuck = sc.obstacle_cost_bias, sc.stuck_speed_mps
     n_s, n_k, n_c = v.shape[0], t.shape[0], off.shape[0]
     w_mid, w_half = (w_lo + w_hi) / 2.0, (w_hi - w_lo) / 2.0
     for s in range(n_s):
@@ -68,13 +141,13 @@ def score_tick(
     # an arc is dropped as soon as it falls below the lower one (it can never be chosen).
     now32 = np.float32(np.inf)
     for c in range(n_c):
-        cl = clear_tab[_flat(x0 + c0 * off[c], y0 + s0 * off[c], inv, ox, oy, nx, ny)]
+        cl = clear_tab[_flat(x0 + c0 * off[c], y0 + s0 * off[c], grid)]
         now32 = min(now32, cl)
     now_m = float(now32) - 1e-6
     thr0 = np.float32(min(required_m, now_m))
     thr1 = np.float32(min(circle_m, now_m))
-    base_cost = cost_tab[_flat(x0 + c0 * off[centre], y0 + s0 * off[centre], inv, ox, oy, nx, ny)
-                         if centre >= 0 else _flat(x0, y0, inv, ox, oy, nx, ny)]
+    base_cost = cost_tab[_flat(x0 + c0 * off[centre], y0 + s0 * off[centre], grid)
+                         if centre >= 0 else _flat(x0, y0, grid)]
     # Lookup skipping (docstring). A point's cell clearance minus lip * (distance + cell
     # diagonal) bounds the clearance of the cell of any point that far away; the bounds hold
     # only for points on the map, hence the inner box.
@@ -88,7 +161,7 @@ def score_tick(
     lo_x, hi_x = ox + max_off + cell_m, ox + nx * cell_m - max_off - cell_m
     lo_y, hi_y = oy + max_off + cell_m, oy + ny * cell_m - max_off - cell_m
     reach_m = max(abs(v_lo), abs(v_hi)) * t[n_k - 1]
-    start_clear = float(clear_tab[_flat(x0, y0, inv, ox, oy, nx, ny)])
+    start_clear = float(clear_tab[_flat(x0, y0, grid)])
     start_inside = (lo_x + reach_m <= x0 <= hi_x - reach_m) and (
         lo_y + reach_m <= y0 <= hi_y - reach_m)
     # the least clearance any cell an arc's circles touch can have
@@ -153,9 +226,9 @@ def score_tick(
                 # the centre circle's cell (the arc point's when there is none) gives the cost
                 if centre >= 0:
                     i0 = _flat(tx + cos_th * off[centre], ty + sin_th * off[centre],
-                               inv, ox, oy, nx, ny)
+                               grid)
                 else:
-                    i0 = _flat(tx, ty, inv, ox, oy, nx, ny)
+                    i0 = _flat(tx, ty, grid)
                 cmax = max(cmax, cost_tab[i0])
                 if not all_clear:
                     cl0 = clear_tab[i0]
@@ -168,7 +241,7 @@ def score_tick(
                                 cl = cl0
                             else:
                                 cl = clear_tab[_flat(tx + cos_th * off[c], ty + sin_th * off[c],
-                                                     inv, ox, oy, nx, ny)]
+                                                     grid)]
                             cmin = min(cmin, cl)
             if cmin < thr1:
                 break
@@ -176,7 +249,7 @@ def score_tick(
             e = math.sqrt(dx * dx + dy * dy)
             along = min(along, e)
             if use_pot:
-                p = pot_tab[_flat(tx, ty, pinv, pox, poy, pnx, pny)]
+                p = pot_tab[_flat(tx, ty, pot_grid)]
                 if math.isfinite(p):
                     any_pot = True
                     g_pot = min(g_pot, p)
@@ -211,7 +284,7 @@ def score_tick(
                 else:
                     tx = x0 + r * (sin_tab[rs, k] - s0)
                     ty = y0 - r * (cos_tab[rs, k] - c0)
-                if math.isfinite(pot_tab[_flat(tx, ty, pinv, pox, poy, pnx, pny)]):
+                if math.isfinite(pot_tab[_flat(tx, ty, pot_grid)]):
                     any_pot = True
                     break
     admissible = False
@@ -220,7 +293,7 @@ def score_tick(
             admissible = True
             break
     if not admissible:
-        return BLOCKED
+        return BLOCKED, 0.0, 0.0
     # score = (path term + heading_bias * heading error) + obstacle term. The heading error
     # (two atan2, a sin and a cos) is computed lazily: with it left out, a score is a lower
     # bound of the full one (float addition is monotone, heading_bias >= 0), and an arc
@@ -262,8 +335,8 @@ def score_tick(
             exact[best] = True
         if best >= 0 and math.isfinite(best_score) and (
                 abs(v[best]) >= stuck or abs(w[best]) >= stuck):
-            return best
-    return NO_MOVE
+            return best, v[best], w[best]
+    return NO_MOVE, 0.0, 0.0
 
 
 def clearance_bounds(clearance_m: np.ndarray, cost: np.ndarray, resolution_m: float

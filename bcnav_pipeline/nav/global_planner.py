@@ -4,20 +4,20 @@ Like ROS NavFn, the planner propagates a cost-to-go potential *from the goal* ov
 grid (Dijkstra, scipy's compiled ``csgraph.dijkstra``) and extracts a plan for any start by
 following the predecessor tree. The potential depends only on the goal and the static costmap,
 so it is computed once per goal and cached: re-planning from a new pose (every decision of the
-demonstrator) then costs only the path extraction (~0.1 ms).
+demonstrator) then costs only the path extraction (``bcnav bench nav --only plan`` times
+both).
 
-Speed: on the 62x31 m world the planning grid (default 0.1 m, ``nav.global_planner.
-resolution_m``) has 620x310 cells; only the ~95k traversable ones are graph nodes, and a fresh
-potential plus path takes ~15-25 ms on the 2-core development machine (load-dependent; the
-0.05 m local costmap would have 4x the cells). The planning grid is built from the same world
-with the same inflation (:func:`~bcnav_pipeline.nav.costmap.build_costmap` with
-``resolution_m``), so the plan respects the Nav2 cost semantics.
+The planning grid (default 0.1 m, ``nav.global_planner.resolution_m``, coarser than the local
+costmap) is built from the same world with the same inflation
+(:func:`~bcnav_pipeline.nav.costmap.build_costmap` with ``resolution_m``), so the plan respects
+the Nav2 cost semantics.
 
 Edge cost between neighbouring cells a, b: ``length_m * (1 + cost_weight * (c_a + c_b) /
 (2 * 252))``; cells with cost >= ``INSCRIBED``, or nearer than ``min_clearance_m`` to an
 obstacle, are not traversable. ``min_clearance_m`` lets the stack keep the global plan out of
 gaps the local planner's footprint check would refuse (see :class:`~bcnav_pipeline.nav.stack.
-NavStack`). Pure numpy/scipy, no I/O.
+NavStack`). :func:`window_goal_map` gives the same potential on a small window, compiled (the
+local planner's goal map). No I/O.
 """
 
 from __future__ import annotations
@@ -25,7 +25,6 @@ from __future__ import annotations
 import logging
 import math
 from dataclasses import dataclass, field
-from functools import cached_property
 
 import numpy as np
 import scipy.sparse as sp
@@ -51,9 +50,6 @@ class GlobalPlanner:
     costmap: Costmap
     cost_weight: float = 3.0
     min_clearance_m: float = 0.0
-    potential_only: bool = False
-    """True: :meth:`set_goal` computes the potential only, so :meth:`plan` is unavailable
-    (:func:`goal_map` without numba; with numba it skips the planner altogether)."""
     _graph: sp.csr_matrix | None = field(default=None, init=False, repr=False)
     _goal_cell: int | None = field(default=None, init=False, repr=False)
     _potential: np.ndarray | None = field(default=None, init=False, repr=False)
@@ -67,7 +63,7 @@ class GlobalPlanner:
         )
         # Graph nodes are the traversable cells only (about half of a built-up world), with
         # both edge directions stored so Dijkstra runs in directed mode (no symmetrising per
-        # call): together ~2x faster than the plain full grid.
+        # call): together much cheaper than the plain full grid.
         self._nodes = np.flatnonzero(self._traversable.ravel())
         self._node_of = np.full(self._traversable.size, -1, dtype=np.int64)
         self._node_of[self._nodes] = np.arange(len(self._nodes))
@@ -171,8 +167,6 @@ class GlobalPlanner:
         reachable cell of lowest potential within ``snap_radius_m``. Raises NoPathError when
         nothing is reachable.
         """
-        if self.potential_only:
-            raise RuntimeError("this GlobalPlanner computes potentials only (potential_only=True)")
         self.set_goal(goal_xy_m)
         assert self._potential is not None and self._predecessors is not None
         cell = self._reachable_start(np.asarray(start_xy_m, dtype=np.float64), snap_radius_m)
@@ -212,61 +206,31 @@ class GlobalPlanner:
 class GoalMap:
     """A goal's cost-to-go potential on a (window) costmap: the local planner's goal map.
     ``potential_table`` holds one value per flat cell plus a trailing inf for points off the
-    map (index it with ``costmap.flat_index``)."""
+    map (index it with ``costmap.flat_index``, or ``costmap.lookup`` in compiled code)."""
 
     costmap: Costmap
     potential_table: np.ndarray
-
-    @cached_property
-    def lookup_f(self) -> np.ndarray:
-        """``[1 / resolution, origin x, origin y]``: the window's float lookup constants, as
-        the DWA kernel takes them (with :attr:`lookup_i`, ``[nx, ny]``)."""
-        ox, oy = self.costmap.origin_xy_m
-        return np.array([1.0 / self.costmap.resolution_m, float(ox), float(oy)])
-
-    @cached_property
-    def lookup_i(self) -> np.ndarray:
-        ny, nx = self.costmap.cost.shape
-        return np.array([nx, ny], dtype=np.int64)
-
-
-def goal_map(costmap: Costmap, goal_xy_m: np.ndarray, cost_weight: float,
-             snap_radius_m: float = 0.5) -> GoalMap:
-    """The potential of ``GlobalPlanner(costmap, cost_weight, potential_only=True)`` after
-    ``set_goal(goal_xy_m, snap_radius_m)``: with numba one compiled call
-    (:func:`grid_dijkstra.goal_potential_table`, the same floats without the planner's set-up
-    per goal), else through the planner."""
-    if not grid_dijkstra.AVAILABLE:
-        planner = GlobalPlanner(costmap, cost_weight=cost_weight, potential_only=True)
-        planner.set_goal(goal_xy_m, snap_radius_m)
-        return GoalMap(costmap, planner.potential_table)
-    ix, iy = costmap.cell_of(np.asarray(goal_xy_m, dtype=np.float64))
-    goal_cell = int(iy) * costmap.shape[1] + int(ix)
-    snap_cells = int(np.ceil(snap_radius_m / costmap.resolution_m))
-    table = grid_dijkstra.goal_potential_table(
-        costmap.cost, costmap.distance_m, float(cost_weight), 0.0, goal_cell, snap_cells,
-        grid_dijkstra._STEPS, grid_dijkstra.step_lengths_m(costmap.resolution_m))
-    return GoalMap(costmap, table)
 
 
 def window_goal_map(costmap: Costmap, lo_xy_m: np.ndarray, hi_xy_m: np.ndarray,
                     goal_xy_m: np.ndarray, cost_weight: float,
                     snap_radius_m: float = 0.5) -> GoalMap:
-    """``goal_map(costmap.window(lo, hi), goal, ...)``: with numba and coordinates of sane
-    size, the window and its potential in one compiled call
-    (:func:`grid_dijkstra.window_goal_potential_table`, the same cells and floats)."""
+    """The goal map of ``goal_xy_m`` on the window of whole cells covering ``[lo, hi]``
+    (clipped to the map; a coordinate beyond the map's edge takes its edge cell): the
+    potential ``GlobalPlanner(costmap.window(lo, hi), cost_weight)`` computes for the goal
+    (snapped within ``snap_radius_m``), in one compiled call
+    (:func:`grid_dijkstra.window_goal_potential_table`). Raises ValueError on a non-finite
+    coordinate."""
     goal = np.asarray(goal_xy_m, dtype=np.float64)
     coords = (float(lo_xy_m[0]), float(lo_xy_m[1]), float(hi_xy_m[0]), float(hi_xy_m[1]),
               float(goal[0]), float(goal[1]))
-    # (non-finite or far-off coordinates go the numpy way, whose cell clipping they reach)
-    if not grid_dijkstra.AVAILABLE or not all(abs(c) < 1e9 for c in coords):
-        return goal_map(costmap.window(np.asarray(lo_xy_m), np.asarray(hi_xy_m)), goal,
-                        cost_weight, snap_radius_m)
+    if not all(math.isfinite(c) for c in coords):
+        raise ValueError(f"goal map window {coords[:4]} or goal {coords[4:]} is not finite")
     ox, oy = costmap.origin_xy_m
     table, ix0, iy0, ix1, iy1 = grid_dijkstra.window_goal_potential_table(
         costmap.cost, costmap.distance_m, float(costmap.resolution_m), float(ox), float(oy),
         *coords, float(cost_weight),
-        math.ceil(snap_radius_m / costmap.resolution_m), grid_dijkstra._STEPS,
+        math.ceil(snap_radius_m / costmap.resolution_m), grid_dijkstra.STEPS,
         grid_dijkstra.step_lengths_m(costmap.resolution_m))
     return GoalMap(costmap.cells_window(ix0, iy0, ix1, iy1), table)
 

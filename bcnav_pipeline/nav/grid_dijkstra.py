@@ -2,8 +2,9 @@
 
 :func:`grid_potential` gives the same potential as :class:`~bcnav_pipeline.nav.global_planner.
 GlobalPlanner`'s scipy Dijkstra over its sparse graph (same edge weights, same float64
-additions), without building the graph: for the ~40x60-cell window the local planner plans its
-goal distance on, once per waypoint, it takes ~80 us where graph + scipy took ~850 us.
+additions), without building the graph: the local planner plans its goal distance on a small
+window, once per waypoint, where building a graph for scipy would cost far more than the
+search.
 
 Why the values are bit-identical to scipy's: with positive weights, Dijkstra's potential of a
 cell is the minimum over its neighbours ``u`` of ``potential[u] + w(u, v)``, each term one IEEE
@@ -11,10 +12,10 @@ addition of the same two doubles, and a minimum does not depend on the order the
 are met. These equations have one solution (take the smallest cell where two solutions differ:
 its best neighbour is smaller still, so agrees, and then so does the cell), so any search that
 stops at a solution, here a label-correcting one, returns Dijkstra's floats.
-``tests/test_evaluate_compiled_drive.py`` checks it on real windows. :func:`goal_potential_table`
-adds the planner's traversability, weights and goal snapping (the local planner's goal map,
-:func:`~bcnav_pipeline.nav.global_planner.goal_map`). ``AVAILABLE`` is False without numba
-(the caller then uses scipy).
+``tests/test_nav_planners.py`` checks it against scipy on real windows.
+:func:`goal_potential_table` adds the planner's traversability, weights and goal snapping, and
+:func:`window_goal_potential_table` the window (the local planner's goal map,
+:func:`~bcnav_pipeline.nav.global_planner.window_goal_map`).
 """
 
 from __future__ import annotations
@@ -22,21 +23,20 @@ from __future__ import annotations
 import functools
 
 import numpy as np
-
-from bcnav_pipeline.numba_compat import AVAILABLE, njit  # noqa: F401 (AVAILABLE: re-exported)
+from numba import njit
 
 _INSCRIBED = 253  # costmap.INSCRIBED (not imported: costmap imports scipy.ndimage)
 _MAX_NON_OBSTACLE = 252.0  # costmap.MAX_NON_OBSTACLE
 
 #: (dy, dx) of the 8 neighbours; the global planner's 4 undirected steps, both ways.
-_STEPS = np.array([(0, 1), (1, 0), (1, 1), (1, -1), (0, -1), (-1, 0), (-1, -1), (-1, 1)],
+STEPS = np.array([(0, 1), (1, 0), (1, 1), (1, -1), (0, -1), (-1, 0), (-1, -1), (-1, 1)],
                   dtype=np.int64)
 
 
 @functools.lru_cache(maxsize=8)
 def step_lengths_m(resolution_m: float) -> np.ndarray:
     """Length of each of the 8 steps [m], computed as the global planner computes it."""
-    lengths = np.array([float(np.hypot(dx, dy)) * resolution_m for dy, dx in _STEPS])
+    lengths = np.array([float(np.hypot(dx, dy)) * resolution_m for dy, dx in STEPS])
     lengths.flags.writeable = False
     return lengths
 
@@ -52,7 +52,7 @@ def grid_potential(traversable: np.ndarray, weight: np.ndarray, steps: np.ndarra
     is queued unless it is queued already, until nothing improves. That ends at the fixed
     point ``p[v] = min_u p[u] + w(u, v)``, which for positive weights is unique and is what
     Dijkstra computes (module docstring); on these small grids a cell is taken from the queue
-    about once or twice, ~10x cheaper than a priority queue's bookkeeping. The grid gets a
+    about once or twice, far cheaper than a priority queue's bookkeeping. The grid gets a
     one-cell untraversable border, so neighbours need no bounds tests.
     """
     ny, nx = traversable.shape
@@ -110,8 +110,8 @@ def grid_potential(traversable: np.ndarray, weight: np.ndarray, steps: np.ndarra
 def goal_potential_table(cost: np.ndarray, distance_m: np.ndarray, cost_weight: float,
                          min_clearance_m: float, goal_cell: int, snap_cells: int,
                          steps: np.ndarray, lengths_m: np.ndarray) -> np.ndarray:
-    """What ``GlobalPlanner(costmap, cost_weight, min_clearance_m, potential_only=True)`` and
-    ``set_goal`` then ``potential_table`` give, in one call: traversable cells (cost below
+    """What ``GlobalPlanner(costmap, cost_weight, min_clearance_m)``'s ``set_goal`` then
+    ``potential_table`` give, in one call: traversable cells (cost below
     INSCRIBED, ``distance_m >= min_clearance_m``), weights ``1 + cost_weight * cost / 252``,
     the goal cell or, when it is not traversable, the nearest traversable cell within
     ``snap_cells`` (the first of the closest in row-major order), then :func:`grid_potential`
@@ -159,7 +159,7 @@ def window_goal_potential_table(cost: np.ndarray, distance_m: np.ndarray, resolu
                                 ) -> tuple[np.ndarray, int, int, int, int]:
     """:meth:`Costmap.window` of ``[lo, hi]`` on the costmap ``(cost, distance_m,
     resolution_m, origin)``, then :func:`goal_potential_table` of the goal's cell in that
-    window (as :func:`~bcnav_pipeline.nav.global_planner.goal_map` finds it), in one call:
+    window (as ``GlobalPlanner.set_goal`` on the window finds it), in one call:
     ``(table, ix0, iy0, ix1, iy1)``, the window being cells ``[iy0:iy1, ix0:ix1]``, for
     finite coordinates."""
     ny, nx = cost.shape

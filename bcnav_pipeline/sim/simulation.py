@@ -11,11 +11,11 @@ import numpy as np
 import pybullet as p
 
 from bcnav_pipeline.config import SimParams
-from bcnav_pipeline.sim.kinematic import KinematicModel
+from bcnav_pipeline.sim.kinematic import KinematicModel, kinematic_step_of_fields, model_fields
 from bcnav_pipeline.sim.robot import PARK_Z_M, HuskyDriver, create_footprint_box
 from bcnav_pipeline.sim.scene import SHADOW_Z_M, WORLD_GROUP, build_scene, yaw_quaternion
 from bcnav_pipeline.sim.sensors import RayCaster, Scan, build_ray_layout
-from bcnav_pipeline.worlds.geometry import FootprintCollisionChecker, checker_arrays
+from bcnav_pipeline.worlds.geometry import FootprintCollisionChecker
 from bcnav_pipeline.worlds.model import World
 
 log = logging.getLogger(__name__)
@@ -40,8 +40,9 @@ class Simulation:
 
     * ``kinematic`` (default): exact unicycle integration over one control period with (v, omega)
       clipped to the robot's limits, then a 2-D footprint collision test against every obstacle
-      footprint (:class:`FootprintCollisionChecker`). A colliding step leaves the pose where it
-      was and reports ``collided=True``.
+      footprint (:class:`FootprintCollisionChecker`), compiled
+      (:func:`~bcnav_pipeline.sim.kinematic.kinematic_step`, which the compiled drive loop runs
+      too). A colliding step leaves the pose where it was and reports ``collided=True``.
     * ``dynamic``: the ``husky/husky.urdf`` from pybullet_data on a ground plane, its four
       wheels under velocity control for the clipped (v, omega) (skid steer, see
       ``DynamicParams.track_width_m``), ``physics_rate_hz / control_rate_hz`` physics steps per
@@ -78,7 +79,11 @@ class Simulation:
         self._sensor_frame = p.createMultiBody(0.0, -1, basePosition=[0.0, 0.0, 0.0],
                                                physicsClientId=self.client_id)
         self._sensor_frame_pose: tuple[float, float, float] | None = None
-        self._kinematic_model: KinematicModel | None = None
+        self._kinematic_model = KinematicModel(
+            dt_s=float(self.dt_s), max_reverse_speed_mps=float(robot.max_reverse_speed_mps),
+            max_speed_mps=float(robot.max_speed_mps),
+            max_yaw_rate_radps=float(robot.max_yaw_rate_radps), checker=self.checker.arrays)
+        self._kinematic_fields = model_fields(self._kinematic_model)
         log.debug("simulation of %s in client %d (%s)", world.name, self.client_id, params.motion_model)
 
     # -- pose -------------------------------------------------------------------------------
@@ -98,40 +103,24 @@ class Simulation:
 
     def step(self, v_mps: float, omega_radps: float) -> StepResult:
         """Advance one control period (1 / control_rate_hz) with commanded (v, omega)."""
-        robot = self.params.robot
-        v = min(max(float(v_mps), -robot.max_reverse_speed_mps), robot.max_speed_mps)
-        w = min(max(float(omega_radps), -robot.max_yaw_rate_radps), robot.max_yaw_rate_radps)
         if self._husky is not None:
+            robot = self.params.robot
+            v = min(max(float(v_mps), -robot.max_reverse_speed_mps), robot.max_speed_mps)
+            w = min(max(float(omega_radps), -robot.max_yaw_rate_radps), robot.max_yaw_rate_radps)
             collided = self._husky.step(v, w, self._obstacle_ids)
             self._pose = self._husky.pose()
             return StepResult(np.array(self._pose), collided)
         x, y, yaw = self._pose
-        dt = self.dt_s
-        if abs(w) < 1e-9:
-            nx, ny, nyaw = x + v * dt * math.cos(yaw), y + v * dt * math.sin(yaw), yaw
-        else:
-            nyaw = yaw + w * dt
-            r = v / w
-            nx = x + r * (math.sin(nyaw) - math.sin(yaw))
-            ny = y - r * (math.cos(nyaw) - math.cos(yaw))
-            nyaw = _wrap(nyaw)
-        if self.checker.collides(nx, ny, nyaw):
-            return StepResult(np.array(self._pose), True)
+        nx, ny, nyaw, collided = kinematic_step_of_fields(x, y, yaw, float(v_mps),
+                                                          float(omega_radps),
+                                                          *self._kinematic_fields)
         self._pose = (nx, ny, nyaw)
-        return StepResult(np.array(self._pose), False)
+        return StepResult(np.array(self._pose), collided)
 
     def kinematic_model(self) -> KinematicModel | None:
-        """The kinematic step's limits and collision test as arrays, for compiled rollouts
-        (:mod:`bcnav_pipeline.evaluation.compiled_drive`); None for the dynamic model."""
-        if self._husky is not None:
-            return None
-        if self._kinematic_model is None:
-            robot = self.params.robot
-            self._kinematic_model = KinematicModel(
-                dt_s=self.dt_s, max_reverse_speed_mps=robot.max_reverse_speed_mps,
-                max_speed_mps=robot.max_speed_mps, max_yaw_rate_radps=robot.max_yaw_rate_radps,
-                checker=checker_arrays(self.checker))
-        return self._kinematic_model
+        """The kinematic motion model :meth:`step` runs (for compiled rollouts,
+        :func:`bcnav_pipeline.nav.drive.drive_to_waypoint`); None for the dynamic model."""
+        return None if self._husky is not None else self._kinematic_model
 
     def adopt_pose(self, pose: np.ndarray) -> None:
         """Take over the pose a compiled kinematic loop ended at (already wrapped, so unlike
@@ -170,22 +159,25 @@ class Simulation:
     # -- sensing ----------------------------------------------------------------------------
 
     def scan(self, lidar_noise_std_m: float | None = None, rng: np.random.Generator | None = None,
-             semantic: bool = True) -> Scan:
+             semantic: bool = True, pose: np.ndarray | None = None) -> Scan:
         """Lidar and semantic vector at the current pose, from one ``rayTestBatch`` call.
 
         ``lidar_noise_std_m`` defaults to ``params.lidar.noise_std_m``; Gaussian noise is added
         to beams that hit something (misses read exactly the max range), then clipped to
         ``[0, max_range]``. ``rng`` defaults to the simulation's own seeded generator.
         ``semantic=False`` casts the lidar beams only (a quarter of the rays; the lidar and the
-        noise drawn are the same) and returns ``semantic=None``.
+        noise drawn are the same) and returns ``semantic=None``. ``pose`` scans from that pose
+        ``(x, y, yaw)`` instead of the robot's, without moving the robot (a scan depends on the
+        pose alone: the rays see the world, never the robot).
         """
         noise = self.params.lidar.noise_std_m if lidar_noise_std_m is None else lidar_noise_std_m
         cid = self.client_id
-        if self._sensor_frame_pose != self._pose:
-            x, y, yaw = self._pose
+        at = self._pose if pose is None else (float(pose[0]), float(pose[1]), float(pose[2]))
+        if self._sensor_frame_pose != at:
+            x, y, yaw = at
             p.resetBasePositionAndOrientation(self._sensor_frame, [x, y, 0.0], yaw_quaternion(yaw),
                                               physicsClientId=cid)
-            self._sensor_frame_pose = self._pose
+            self._sensor_frame_pose = at
         starts, ends = self._caster.robot_frame_rays(lidar_only=not semantic)
         hits = p.rayTestBatch(starts, ends, parentObjectUniqueId=self._sensor_frame,
                               parentLinkIndex=-1, collisionFilterMask=WORLD_GROUP,

@@ -1,5 +1,5 @@
 """2-D geometry of a world's obstacle footprints: distances and a fast robot-footprint
-collision test. Pure Python/numpy (no pybullet), so nav/ and tests can use it too.
+collision test (compiled with numba). No pybullet, so nav/ and tests can use it too.
 
 All obstacles are treated as infinitely tall prisms (boxes, possibly rotated, and cylinders):
 the robot collides with anything whose footprint overlaps its own, whatever the height.
@@ -11,9 +11,10 @@ from __future__ import annotations
 
 import math
 from collections import defaultdict
-from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
+from numba import njit
 
 from bcnav_pipeline.worlds.model import Obstacle, World
 
@@ -102,29 +103,40 @@ def gap_between_m(a: Obstacle, b: Obstacle, step_m: float = 0.02) -> float:
     return closest_points_xy(a, b, step_m)[0]
 
 
-@dataclass(frozen=True)
-class _Box:
-    cx: float
-    cy: float
-    c: float
-    s: float
-    hx: float
-    hy: float
+CIRCLE_SHAPE = 0
+BOX_SHAPE = 1
 
 
-@dataclass(frozen=True)
-class _Circle:
-    cx: float
-    cy: float
-    r: float
+class CheckerArrays(NamedTuple):
+    """A :class:`FootprintCollisionChecker` as the arrays its compiled test reads.
+
+    Attributes:
+        footprint: ``[half_length_m, half_width_m, cell_m]``.
+        grid_origin: ``[i0, j0, ni, nj]``: the cell keys ``(i, j) = floor((x, y) / cell_m)``
+            with candidates span ``i0 <= i < i0 + ni``, ``j0 <= j < j0 + nj`` (any other cell
+            has none).
+        cell_start: ``(ni * nj + 1,)`` CSR offsets into ``cell_items`` per cell ``(i - i0) * nj
+            + (j - j0)``.
+        cell_items: obstacle indices, cell after cell, each cell's in obstacle order.
+        shapes: ``(n, 7)`` per obstacle ``[kind, cx, cy, c, s, hx, hy]`` (``kind``
+            CIRCLE_SHAPE or BOX_SHAPE; ``c, s``: cos and sin of a box's yaw; ``hx, hy``: its
+            half extents; a circle's radius is ``hx``).
+    """
+
+    footprint: np.ndarray
+    grid_origin: np.ndarray
+    cell_start: np.ndarray
+    cell_items: np.ndarray
+    shapes: np.ndarray
 
 
 class FootprintCollisionChecker:
     """Exact oriented-rectangle test of the robot footprint against every obstacle footprint.
 
     A uniform grid (``cell_m``) lists, per cell, the obstacles whose bounding box grown by the
-    footprint's circumscribed radius touches the cell, so a query tests only a few obstacles.
-    Touching counts as a collision. ``padding_m`` grows the footprint on every side.
+    footprint's circumscribed radius touches the cell, so a query tests only a few obstacles
+    (:func:`footprint_first_hit`, compiled; :attr:`arrays` is what it reads). Touching counts
+    as a collision. ``padding_m`` grows the footprint on every side.
     """
 
     def __init__(
@@ -139,29 +151,28 @@ class FootprintCollisionChecker:
         self.half_width_m = width_m / 2.0 + padding_m
         self.cell_m = cell_m
         reach_m = math.hypot(self.half_length_m, self.half_width_m)
-        self._shapes: list[_Box | _Circle] = []
-        self._grid: dict[tuple[int, int], list[int]] = defaultdict(list)
+        shapes = np.zeros((len(obstacles), 7))
+        grid: dict[tuple[int, int], list[int]] = defaultdict(list)
         for index, obstacle in enumerate(obstacles):
             cx, cy = obstacle.center_xy_m
             if obstacle.shape == "cylinder":
                 assert obstacle.radius_m is not None
-                shape: _Box | _Circle = _Circle(cx, cy, obstacle.radius_m)
+                shapes[index] = (CIRCLE_SHAPE, cx, cy, 0.0, 0.0, obstacle.radius_m, 0.0)
                 ex = ey = obstacle.radius_m
             else:
                 hx, hy = obstacle.half_extents_xy_m()
                 c, s = math.cos(obstacle.yaw_rad), math.sin(obstacle.yaw_rad)
-                shape = _Box(cx, cy, c, s, hx, hy)
+                shapes[index] = (BOX_SHAPE, cx, cy, c, s, hx, hy)
                 ex = abs(c) * hx + abs(s) * hy
                 ey = abs(s) * hx + abs(c) * hy
-            self._shapes.append(shape)
             i0 = math.floor((cx - ex - reach_m) / cell_m)
             i1 = math.floor((cx + ex + reach_m) / cell_m)
             j0 = math.floor((cy - ey - reach_m) / cell_m)
             j1 = math.floor((cy + ey + reach_m) / cell_m)
             for i in range(i0, i1 + 1):
                 for j in range(j0, j1 + 1):
-                    self._grid[(i, j)].append(index)
-        self._empty: list[int] = []
+                    grid[(i, j)].append(index)
+        self.arrays = _csr_arrays(grid, shapes, self.half_length_m, self.half_width_m, cell_m)
 
     @classmethod
     def for_world(
@@ -169,46 +180,82 @@ class FootprintCollisionChecker:
     ) -> FootprintCollisionChecker:
         return cls(world.obstacles, length_m, width_m, padding_m)
 
-    def candidates(self, x_m: float, y_m: float) -> list[int]:
-        """Indices of the obstacles that may touch a footprint centred at (x_m, y_m)."""
-        key = (math.floor(x_m / self.cell_m), math.floor(y_m / self.cell_m))
-        return self._grid.get(key, self._empty)
-
     def collides(self, x_m: float, y_m: float, yaw_rad: float) -> bool:
         """True if the footprint at this pose touches or overlaps any obstacle."""
         return self.first_hit(x_m, y_m, yaw_rad) >= 0
 
     def first_hit(self, x_m: float, y_m: float, yaw_rad: float) -> int:
         """Index (into the obstacle tuple) of an obstacle hit at this pose, or -1."""
-        cands = self.candidates(x_m, y_m)
-        if not cands:
-            return -1
-        a, b = self.half_length_m, self.half_width_m
-        c1, s1 = math.cos(yaw_rad), math.sin(yaw_rad)
-        for index in cands:
-            shape = self._shapes[index]
-            dx, dy = shape.cx - x_m, shape.cy - y_m
-            if isinstance(shape, _Circle):
-                lx = dx * c1 + dy * s1
-                ly = -dx * s1 + dy * c1
-                qx = a if lx > a else (max(lx, -a))
-                qy = b if ly > b else (max(ly, -b))
-                if (lx - qx) ** 2 + (ly - qy) ** 2 <= shape.r * shape.r:
-                    return index
-                continue
-            c2, s2, hx, hy = shape.c, shape.s, shape.hx, shape.hy
-            cos_d = abs(c1 * c2 + s1 * s2)
-            sin_d = abs(s1 * c2 - c1 * s2)
-            if abs(dx * c1 + dy * s1) > a + hx * cos_d + hy * sin_d:
-                continue
-            if abs(-dx * s1 + dy * c1) > b + hx * sin_d + hy * cos_d:
-                continue
-            if abs(dx * c2 + dy * s2) > hx + a * cos_d + b * sin_d:
-                continue
-            if abs(-dx * s2 + dy * c2) > hy + a * sin_d + b * cos_d:
-                continue
-            return index
+        return int(footprint_first_hit(float(x_m), float(y_m), float(yaw_rad), self.arrays))
+
+
+def _csr_arrays(grid: dict[tuple[int, int], list[int]], shapes: np.ndarray, half_length_m: float,
+                half_width_m: float, cell_m: float) -> CheckerArrays:
+    """The grid's candidate lists as one CSR table over the span of its cells."""
+    if grid:
+        i0, j0 = min(k[0] for k in grid), min(k[1] for k in grid)
+        ni, nj = max(k[0] for k in grid) - i0 + 1, max(k[1] for k in grid) - j0 + 1
+    else:
+        i0 = j0 = ni = nj = 0
+    items: list[list[int]] = [[] for _ in range(ni * nj)]
+    for (i, j), members in grid.items():
+        items[(i - i0) * nj + (j - j0)] = members
+    cell_start = np.zeros(ni * nj + 1, dtype=np.int64)
+    np.cumsum([len(members) for members in items], out=cell_start[1:])
+    return CheckerArrays(
+        footprint=np.array([half_length_m, half_width_m, cell_m]),
+        grid_origin=np.array([i0, j0, ni, nj], dtype=np.int64),
+        cell_start=cell_start,
+        cell_items=np.asarray([index for members in items for index in members], dtype=np.int64),
+        shapes=shapes,
+    )
+
+
+@njit(cache=True, nogil=True)
+def _pymax(a: float, b: float) -> float:
+    # Python's max(a, b): the first argument unless the second is strictly greater
+    return b if b > a else a  # noqa: FURB136 (max(a, b) in numba may pick the other zero)
+
+
+@njit(cache=True, nogil=True)
+def footprint_first_hit(x: float, y: float, yaw: float, checker: CheckerArrays) -> int:
+    """Index of an obstacle the footprint at ``(x, y, yaw)`` touches or overlaps, or -1: the
+    first of the pose's grid cell in obstacle order. A circle is hit when its centre, in the
+    footprint's frame, lies within its radius of the rectangle; a box by the separating-axis
+    test on the four edge normals of the two rectangles."""
+    a, b, cell_m = checker.footprint[0], checker.footprint[1], checker.footprint[2]
+    grid, shapes = checker.grid_origin, checker.shapes
+    i = math.floor(x / cell_m) - grid[0]
+    j = math.floor(y / cell_m) - grid[1]
+    if i < 0 or i >= grid[2] or j < 0 or j >= grid[3]:
         return -1
+    cell = i * grid[3] + j
+    c1, s1 = math.cos(yaw), math.sin(yaw)
+    for n in range(checker.cell_start[cell], checker.cell_start[cell + 1]):
+        index = checker.cell_items[n]
+        dx, dy = shapes[index, 1] - x, shapes[index, 2] - y
+        if shapes[index, 0] == CIRCLE_SHAPE:
+            r = shapes[index, 5]
+            lx = dx * c1 + dy * s1
+            ly = -dx * s1 + dy * c1
+            qx = a if lx > a else _pymax(lx, -a)
+            qy = b if ly > b else _pymax(ly, -b)
+            if (lx - qx) ** 2 + (ly - qy) ** 2 <= r * r:
+                return index
+            continue
+        c2, s2, hx, hy = shapes[index, 3], shapes[index, 4], shapes[index, 5], shapes[index, 6]
+        cos_d = abs(c1 * c2 + s1 * s2)
+        sin_d = abs(s1 * c2 - c1 * s2)
+        if abs(dx * c1 + dy * s1) > a + hx * cos_d + hy * sin_d:
+            continue
+        if abs(-dx * s1 + dy * c1) > b + hx * sin_d + hy * cos_d:
+            continue
+        if abs(dx * c2 + dy * s2) > hx + a * cos_d + b * sin_d:
+            continue
+        if abs(-dx * s2 + dy * c2) > hy + a * sin_d + b * cos_d:
+            continue
+        return index
+    return -1
 
 
 def sample_spawn_points(world: World, rng: np.random.Generator, n: int = 1) -> np.ndarray:
@@ -221,65 +268,3 @@ def sample_spawn_points(world: World, rng: np.random.Generator, n: int = 1) -> n
     area = np.prod(hi - lo, axis=1)
     which = rng.choice(len(area), size=n, p=area / area.sum())
     return lo[which] + rng.uniform(size=(n, 2)) * (hi[which] - lo[which])
-
-
-# ---------------------------------------------------------------------------------------------
-# The same collision test as flat arrays, for compiled loops (numba; see
-# bcnav_pipeline/evaluation/compiled_drive.py)
-# ---------------------------------------------------------------------------------------------
-
-CIRCLE_SHAPE = 0
-BOX_SHAPE = 1
-
-
-@dataclass(frozen=True)
-class CheckerArrays:
-    """:class:`FootprintCollisionChecker` as arrays.
-
-    Attributes:
-        footprint: ``[half_length_m, half_width_m, cell_m]``.
-        grid_origin: ``[i0, j0, ni, nj]``: the cell keys ``(i, j)`` of the checker's grid span
-            ``i0 <= i < i0 + ni``, ``j0 <= j < j0 + nj`` (any other key has no candidates).
-        cell_start: ``(ni * nj + 1,)`` CSR offsets into ``cell_items`` per cell ``(i - i0) * nj
-            + (j - j0)``.
-        cell_items: obstacle indices, cell after cell, in the checker's candidate order.
-        shapes: ``(n, 7)`` per obstacle ``[kind, cx, cy, c, s, hx, hy]`` (circles: ``hx`` is the
-            radius; ``kind`` is CIRCLE_SHAPE or BOX_SHAPE).
-    """
-
-    footprint: np.ndarray
-    grid_origin: np.ndarray
-    cell_start: np.ndarray
-    cell_items: np.ndarray
-    shapes: np.ndarray
-
-
-def checker_arrays(checker: FootprintCollisionChecker) -> CheckerArrays:
-    """The arrays of ``checker`` (same candidates, same tests)."""
-    shapes = np.zeros((len(checker._shapes), 7))
-    for index, shape in enumerate(checker._shapes):
-        if isinstance(shape, _Circle):
-            shapes[index] = (CIRCLE_SHAPE, shape.cx, shape.cy, 0.0, 0.0, shape.r, 0.0)
-        else:
-            shapes[index] = (BOX_SHAPE, shape.cx, shape.cy, shape.c, shape.s, shape.hx, shape.hy)
-    keys = [key for key, items in checker._grid.items() if items]
-    if keys:
-        i0, j0 = min(k[0] for k in keys), min(k[1] for k in keys)
-        ni, nj = max(k[0] for k in keys) - i0 + 1, max(k[1] for k in keys) - j0 + 1
-    else:
-        i0 = j0 = 0
-        ni = nj = 0
-    items: list[list[int]] = [[] for _ in range(ni * nj)]
-    for (i, j), members in checker._grid.items():
-        if members:  # (empty cells may lie outside the span)
-            items[(i - i0) * nj + (j - j0)] = list(members)
-    cell_start = np.zeros(ni * nj + 1, dtype=np.int64)
-    np.cumsum([len(members) for members in items], out=cell_start[1:])
-    flat = [index for members in items for index in members]
-    return CheckerArrays(
-        footprint=np.array([checker.half_length_m, checker.half_width_m, checker.cell_m]),
-        grid_origin=np.array([i0, j0, ni, nj], dtype=np.int64),
-        cell_start=cell_start,
-        cell_items=np.asarray(flat, dtype=np.int64),
-        shapes=shapes,
-    )
