@@ -12,11 +12,8 @@ from bcnav_pipeline.config import ActionParams
 from bcnav_pipeline.constants import OBS_DISTANCE_STACK, OBS_LIDAR_STACK
 from bcnav_pipeline.evaluation.controllers import PolicyChooser, stacked_columns
 from bcnav_pipeline.features import State, StateStack
-from bcnav_pipeline.numba_compat import AVAILABLE
 from bcnav_pipeline.policies import default_config, make_policy
 from bcnav_pipeline.policies.bc import eval_kernel_bc
-
-pytestmark = pytest.mark.skipif(not AVAILABLE, reason="numba not installed")
 
 STATS = {OBS_LIDAR_STACK: {"mean": [4.2], "std": [2.7]},
          OBS_DISTANCE_STACK: {"mean": [6.5], "std": [3.1]}}
@@ -101,10 +98,8 @@ def test_wrong_shapes_and_non_scalar_stats_fail_clearly():
         policy.eval_kernel()
 
 
-def test_without_numba_there_is_no_kernel(monkeypatch):
-    monkeypatch.setattr(eval_kernel_bc, "AVAILABLE", False)
-    assert _policy().eval_kernel() is None
-    for method in ("bojarski", "pfeiffer"):  # the baselines have none
+def test_the_baselines_have_no_kernel():
+    for method in ("bojarski", "pfeiffer"):
         assert make_policy(method, default_config(method), stats={}).eval_kernel() is None
 
 

@@ -18,8 +18,7 @@ from typing import Protocol
 
 import numpy as np
 import torch
-
-from bcnav_pipeline.numba_compat import AVAILABLE, njit
+from numba import njit
 
 
 class HandStep(Protocol):
@@ -62,7 +61,7 @@ def conv1d_input_grad(
     """
     grad_x = grad_columns.new_zeros(batch, length, channels)
     length_out = grad_columns.shape[0] // batch
-    if AVAILABLE and grad_columns.is_contiguous():
+    if grad_columns.is_contiguous():
         _columns_to_input(grad_columns.numpy(), length_out, kernel, stride, grad_x.numpy())
         return grad_x
     patches = grad_columns.view(batch, length_out, channels, kernel)

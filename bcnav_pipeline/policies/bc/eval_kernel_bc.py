@@ -23,10 +23,10 @@ from __future__ import annotations
 from typing import TYPE_CHECKING
 
 import numpy as np
+from numba import njit
 
 from bcnav_pipeline.constants import OBS_DISTANCE_STACK, OBS_LIDAR_STACK
 from bcnav_pipeline.features import StateStack, bearing_bin
-from bcnav_pipeline.numba_compat import AVAILABLE, njit
 
 if TYPE_CHECKING:
     from bcnav_pipeline.policies.bc.modeling_bc import BCModel
@@ -107,7 +107,7 @@ def _push_and_choose(f_l: np.ndarray, f_c: np.ndarray, f_B: np.ndarray, f_D: np.
 def supports(model: BCModel) -> bool:
     """True when numba is installed (the kernel is compiled; in plain Python it would be far
     slower than torch)."""
-    return AVAILABLE
+    return True
 
 
 class BCEvalKernel:

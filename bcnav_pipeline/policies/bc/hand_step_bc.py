@@ -24,8 +24,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 import torch
+from numba import njit
 
-from bcnav_pipeline.numba_compat import AVAILABLE, njit
 from bcnav_pipeline.policies.hand_step import set_grads
 from bcnav_pipeline.policies.layers import _BITS_PER_WORD, dropout_scale
 
@@ -270,4 +270,4 @@ class BCHandStep:
 
 def supports(model: BCModel) -> bool:
     """Whether :class:`BCHandStep` covers ``model``: numba present, max-pool of 2, float32."""
-    return AVAILABLE and model.config.pool_size == POOL and model.head.weight.dtype == torch.float32
+    return model.config.pool_size == POOL and model.head.weight.dtype == torch.float32
