@@ -10,8 +10,8 @@ import torch
 
 from bcnav_pipeline.actions import class_to_world_waypoint
 from bcnav_pipeline.config import Params
-from bcnav_pipeline.evaluation import controllers as C
-from bcnav_pipeline.evaluation import rollout as R
+from bcnav_pipeline.evaluation import controllers
+from bcnav_pipeline.evaluation import rollout
 from bcnav_pipeline.evaluation.synthetic import synthetic_world
 from bcnav_pipeline.features import StateStack
 from bcnav_pipeline.nav.stack import NavStack
@@ -47,13 +47,13 @@ class Constant:
         return self.v, self.w
 
 
-SETTINGS = R.RolloutSettings.from_params(PARAMS)
+SETTINGS = rollout.RolloutSettings.from_params(PARAMS)
 
 
 def test_trial_rngs_depend_on_trial_not_method() -> None:
-    a = [g.random(3) for g in R.trial_rngs(0, "w", "eval_0", 4)]
-    b = [g.random(3) for g in R.trial_rngs(0, "w", "eval_0", 4)]
-    c = [g.random(3) for g in R.trial_rngs(0, "w", "eval_0", 5)]
+    a = [g.random(3) for g in rollout.trial_rngs(0, "w", "eval_0", 4)]
+    b = [g.random(3) for g in rollout.trial_rngs(0, "w", "eval_0", 4)]
+    c = [g.random(3) for g in rollout.trial_rngs(0, "w", "eval_0", 5)]
     np.testing.assert_array_equal(a[0], b[0])
     np.testing.assert_array_equal(a[1], b[1])
     assert not np.array_equal(a[0], c[0]) and not np.array_equal(a[0], a[1])
@@ -61,19 +61,19 @@ def test_trial_rngs_depend_on_trial_not_method() -> None:
 
 def test_jittered_start_is_free_and_falls_back(world, stack) -> None:
     task = world.tasks["eval_0"]
-    rng, _ = R.trial_rngs(0, world.name, "eval_0", 0)
-    pose = R.jittered_start(task, PARAMS.evaluate, rng, stack.local_planner.is_pose_free)
+    rng, _ = rollout.trial_rngs(0, world.name, "eval_0", 0)
+    pose = rollout.jittered_start(task, PARAMS.evaluate, rng, stack.local_planner.is_pose_free)
     assert stack.local_planner.is_pose_free(np.array(pose))
     assert math.dist(pose[:2], task.start_xy_m) < 5 * PARAMS.evaluate.start_jitter_m
-    never = R.jittered_start(task, PARAMS.evaluate, rng, lambda p: False)
+    never = rollout.jittered_start(task, PARAMS.evaluate, rng, lambda p: False)
     assert never == (*task.start_xy_m, task.start_yaw_rad)
 
 
 def test_velocity_trial_budget_is_simulated_time(world, sim) -> None:
     task = world.tasks["eval_0"]
     start = (*task.start_xy_m, 0.0)
-    _, noise = R.trial_rngs(0, world.name, "eval_0", 0)
-    out = R.run_velocity_trial(sim, Constant(0.0, 0.0), start, np.array(task.goal_xy_m),
+    _, noise = rollout.trial_rngs(0, world.name, "eval_0", 0)
+    out = rollout.run_velocity_trial(sim, Constant(0.0, 0.0), start, np.array(task.goal_xy_m),
                                SETTINGS, noise)
     assert SETTINGS.time_budget_s == 12.0
     assert out.timed_out and not out.success and not out.collided
@@ -85,8 +85,8 @@ def test_velocity_trial_budget_is_simulated_time(world, sim) -> None:
 def test_velocity_trial_collision_ends_the_trial(world, sim) -> None:
     task = world.tasks["eval_0"]
     start = (*task.start_xy_m, math.pi)  # facing the west wall 1.5 m away
-    _, noise = R.trial_rngs(0, world.name, "eval_0", 0)
-    out = R.run_velocity_trial(sim, Constant(1.0, 0.0), start, np.array(task.goal_xy_m),
+    _, noise = rollout.trial_rngs(0, world.name, "eval_0", 0)
+    out = rollout.run_velocity_trial(sim, Constant(1.0, 0.0), start, np.array(task.goal_xy_m),
                                SETTINGS, noise)
     assert out.collided and not out.success and not out.timed_out
     assert out.time_s < 2.0
@@ -111,9 +111,9 @@ def test_velocity_trial_scans_lidar_only_for_controllers_without_semantic(world,
     start = (*task.start_xy_m, 0.0)
     runs = {}
     for needs in (True, False):
-        _, noise = R.trial_rngs(0, world.name, "eval_0", 0)
+        _, noise = rollout.trial_rngs(0, world.name, "eval_0", 0)
         controller = Recorder(needs)
-        out = R.run_velocity_trial(sim, controller, start, np.array(task.goal_xy_m), SETTINGS, noise)
+        out = rollout.run_velocity_trial(sim, controller, start, np.array(task.goal_xy_m), SETTINGS, noise)
         runs[needs] = (out, controller.seen)
     (full, full_seen), (lidar, lidar_seen) = runs[True], runs[False]
     np.testing.assert_array_equal(full.poses, lidar.poses)
@@ -125,10 +125,10 @@ def test_velocity_trial_scans_lidar_only_for_controllers_without_semantic(world,
 def test_waypoint_trial_planner_reaches_goal(world, sim, stack) -> None:
     task = world.tasks["eval_0"]
     params = Params.model_validate({"evaluate": {"max_decisions": 20}})
-    settings = R.RolloutSettings.from_params(params)
-    _, noise = R.trial_rngs(0, world.name, "eval_0", 0)
-    chooser = C.PlannerChooser(stack, params.nav, params.actions)
-    out = R.run_waypoint_trial(sim, stack, chooser, (*task.start_xy_m, 0.0),
+    settings = rollout.RolloutSettings.from_params(params)
+    _, noise = rollout.trial_rngs(0, world.name, "eval_0", 0)
+    chooser = controllers.PlannerChooser(stack, params.nav, params.actions)
+    out = rollout.run_waypoint_trial(sim, stack, chooser, (*task.start_xy_m, 0.0),
                                np.array(task.goal_xy_m), settings, noise)
     assert out.success and not out.collided and not out.timed_out
     assert math.dist(out.poses[-1, :2], task.goal_xy_m) <= settings.success_radius_m
@@ -146,8 +146,8 @@ def test_waypoint_trial_budget_counts_decisions(world, sim, stack) -> None:
             return 0
 
     task = world.tasks["eval_0"]
-    _, noise = R.trial_rngs(0, world.name, "eval_0", 0)
-    out = R.run_waypoint_trial(sim, stack, Backwards(), (*task.start_xy_m, 0.0),
+    _, noise = rollout.trial_rngs(0, world.name, "eval_0", 0)
+    out = rollout.run_waypoint_trial(sim, stack, Backwards(), (*task.start_xy_m, 0.0),
                                np.array(task.goal_xy_m), SETTINGS, noise)
     assert not out.success
     assert out.decision_steps == 6 and out.extra["classes"] == [0] * 6
@@ -172,8 +172,8 @@ def test_bc_masked_skips_waypoints_inside_inflated_obstacles(world, stack) -> No
     pose = np.array([4.05, 5.0, 0.0])
     logits = [0.0, 0.1, 0.2, 0.3, 5.0, 4.0, 0.5, 0.4, 0.3]
     stacked = StateStack().current()
-    plain = C.PolicyChooser(FakePolicy(logits), stack, PARAMS.actions, masked=False)
-    masked = C.PolicyChooser(FakePolicy(logits), stack, PARAMS.actions, masked=True)
+    plain = controllers.PolicyChooser(FakePolicy(logits), stack, PARAMS.actions, masked=False)
+    masked = controllers.PolicyChooser(FakePolicy(logits), stack, PARAMS.actions, masked=True)
     assert plain.choose(stacked, pose, np.zeros(2)) == 4
     assert not masked.admissible(4, pose)
     chosen = masked.choose(stacked, pose, np.zeros(2))
@@ -186,13 +186,13 @@ def test_bc_masked_skips_waypoints_inside_inflated_obstacles(world, stack) -> No
 def test_min_target_clearance(world) -> None:
     # blue box: centre (6, 5), 1.5 x 1.5 m -> faces at x = 5.25 and y = 5.75
     poses = np.array([[3.0, 5.0, 0.0], [4.25, 5.0, 0.0], [6.0, 7.0, 0.0]])
-    assert R.min_target_clearance_m(world, poses) == pytest.approx(1.0)
+    assert rollout.min_target_clearance_m(world, poses) == pytest.approx(1.0)
 
 
 def test_bc_masked_boxed_in_falls_back_to_the_clearest_waypoint(world, stack) -> None:
     # Near the south-west corner, facing it: every waypoint (2 m, -90..+90 deg) is off the map.
     pose = np.array([1.0, 1.0, -3 * math.pi / 4])
-    masked = C.PolicyChooser(FakePolicy([0.0] * 4 + [9.0] + [0.0] * 4), stack, PARAMS.actions,
+    masked = controllers.PolicyChooser(FakePolicy([0.0] * 4 + [9.0] + [0.0] * 4), stack, PARAMS.actions,
                              masked=True)
     assert not any(masked.admissible(c, pose) for c in range(9))
     chosen = masked.choose(StateStack().current(), pose, np.zeros(2))
