@@ -21,9 +21,7 @@ def test_sim_benchmark_prints_rates(capsys):
         )
         == 0
     )
-    out = capsys.readouterr().out.splitlines()
-    assert out[0].startswith("sim benchmark: 20 scans and 200 steps")
-    assert "scans/s" in out[1] and "per CPU-s" in out[1]
-    row = out[2].split()
-    assert row[0] == "simple_train" and row[1] == "1"
-    assert float(row[2].replace(",", "")) > 0 and float(row[4].replace(",", "")) > 0
+    rows = [line.split() for line in capsys.readouterr().out.splitlines()]
+    (row,) = [r for r in rows if r[:1] == ["simple_train"]]
+    rates = [float(x.replace(",", "")) for x in row[2:]]
+    assert row[1] == "1" and len(rates) == 6 and min(rates) > 0  # scans/s, steps/s, totals, CPU

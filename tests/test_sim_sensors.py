@@ -176,10 +176,8 @@ def test_lidar_only_scan_is_the_full_scans_lidar_with_the_same_noise():
         sim.set_pose(*task.start_xy_m, task.start_yaw_rad + 0.3)
         full = sim.scan(lidar_noise_std_m=0.02, rng=np.random.default_rng(5))
         lidar_only = sim.scan(lidar_noise_std_m=0.02, rng=np.random.default_rng(5), semantic=False)
-        starts, ends = sim._caster.robot_frame_rays(lidar_only=True)
     assert lidar_only.semantic is None
     assert lidar_only.lidar_m.tobytes() == full.lidar_m.tobytes()
-    assert len(starts) == len(ends) == 72
     assert full.semantic is not None and full.semantic.shape == (72,)
 
 
@@ -232,20 +230,25 @@ def test_rays_cast_from_the_sensor_frame_read_as_world_frame_rays(world_name):
     from bcnav_pipeline.sim.scene import WORLD_GROUP
     from bcnav_pipeline.worlds import load_world
 
+    from bcnav_pipeline.sim.sensors import RayCaster, build_ray_layout
+
     world = load_world(world_name)
     rng = np.random.default_rng(0)
     width_m, depth_m = world.size_xy_m
-    with Simulation(world, SimParams()) as sim:
-        layout, hit_any = sim._caster.layout, 0
-        starts, ends = sim._caster.robot_frame_rays()
-        assert len(starts) == len(ends) == layout.num_rays
+    params = SimParams()
+    layout = build_ray_layout(params.lidar, params.semantic, params.robot)
+    caster, hit_any = RayCaster(layout, params.lidar.max_range_m), 0
+    starts, ends = caster.robot_frame_rays()
+    assert len(starts) == len(ends) == layout.num_rays
+    assert [len(rays) for rays in caster.robot_frame_rays(lidar_only=True)] == [72, 72]
+    with Simulation(world, params) as sim:
         for x, y, yaw in zip(rng.uniform(0, width_m, 150), rng.uniform(0, depth_m, 150),
                              rng.uniform(-math.pi, math.pi, 150)):
             sim.set_pose(float(x), float(y), float(yaw))
             scan = sim.scan(lidar_noise_std_m=0.0)
-            hits = p.rayTestBatch(*_world_frame_rays(layout, *sim._pose),
+            hits = p.rayTestBatch(*_world_frame_rays(layout, *sim.pose),
                                   collisionFilterMask=WORLD_GROUP, physicsClientId=sim.client_id)
-            reference = sim._caster.readout(hits, sim.scene.is_target_lut)
+            reference = caster.readout(hits, sim.scene.is_target_lut)
             assert scan.lidar_m.tobytes() == reference.lidar_m.tobytes()
             assert scan.semantic.tobytes() == reference.semantic.tobytes()
             hit_any += int((scan.lidar_m < sim.params.lidar.max_range_m).sum())
