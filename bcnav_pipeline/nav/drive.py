@@ -35,7 +35,10 @@ from numba import njit
 from bcnav_pipeline.nav import dwa_kernel
 from bcnav_pipeline.nav.dwa_kernel import DWAScorer, GoalPotential
 from bcnav_pipeline.nav.local_planner import DWAPlanner
+from bcnav_pipeline.numba_cache import njit_cached
+from bcnav_pipeline.sim import kinematic
 from bcnav_pipeline.sim.kinematic import KinematicModel, kinematic_step
+from bcnav_pipeline.worlds import geometry
 
 Outcome = Literal["stopped", "reached", "blocked", "timed_out", "collided"]
 StepFn = Callable[[float, float], tuple[np.ndarray, bool]]
@@ -82,10 +85,7 @@ def _pymin(a: float, b: float) -> float:
     return b if b < a else a  # noqa: FURB136
 
 
-# Not cached on disk (nor the loop below): numba keys a cached function on its own file only,
-# so a cached copy would keep an outdated inlined score_tick or kinematic_step after their
-# modules change; they compile once per process, their callees stay cached.
-@njit(cache=False, nogil=True)
+@njit_cached(dwa_kernel)
 def control_tick(x: float, y: float, yaw: float, v: float, w: float, tick: int,
                  progress: DriveProgress, route: Route, scorer: DWAScorer,
                  potential: GoalPotential) -> tuple[int, float, float, DriveProgress]:
@@ -118,7 +118,7 @@ def control_tick(x: float, y: float, yaw: float, v: float, w: float, tick: int,
     return CONTINUE, cmd_v, cmd_w, DriveProgress(best_m, best_tick, closest_m, blocked_ticks)
 
 
-@njit(cache=False, nogil=True)
+@njit_cached(dwa_kernel, kinematic, geometry)
 def kinematic_drive_loop(x: float, y: float, yaw: float, v: float, w: float, route: Route,
                          scorer: DWAScorer, potential: GoalPotential, model: KinematicModel,
                          poses: np.ndarray, commands: np.ndarray) -> tuple[int, int, float, float]:

@@ -10,6 +10,8 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
+from bcnav_pipeline.numba_cache import njit_cached
+from bcnav_pipeline.worlds import geometry
 from bcnav_pipeline.worlds.geometry import CheckerArrays, footprint_first_hit
 
 
@@ -35,10 +37,7 @@ def _pymin(a: float, b: float) -> float:
     return b if b < a else a  # noqa: FURB136
 
 
-# Not cached on disk: numba keys a cached function on its own file only, so a cached copy
-# would keep an outdated inlined footprint_first_hit after geometry.py changes (it compiles
-# once per process; footprint_first_hit itself stays cached).
-@njit(cache=False, nogil=True)
+@njit_cached(geometry)
 def kinematic_step(x_m: float, y_m: float, yaw_rad: float, v_mps: float, omega_radps: float,
                    model: KinematicModel) -> tuple[float, float, float, bool]:
     """``(x, y, yaw, collided)`` after one control period with command ``(v, omega)``,
@@ -61,7 +60,7 @@ def kinematic_step(x_m: float, y_m: float, yaw_rad: float, v_mps: float, omega_r
     return nx, ny, nyaw, False
 
 
-@njit(cache=False, nogil=True)
+@njit_cached(geometry)
 def kinematic_step_of_fields(x_m: float, y_m: float, yaw_rad: float, v_mps: float,
                              omega_radps: float, dt_s: float, max_reverse_speed_mps: float,
                              max_speed_mps: float, max_yaw_rate_radps: float,
