@@ -25,6 +25,7 @@ stages:
     - bcnav_pipeline/features.py
     - bcnav_pipeline/nav/__init__.py
     - bcnav_pipeline/nav/costmap.py
+    - bcnav_pipeline/nav/drive.py
     - bcnav_pipeline/nav/dwa_kernel.py
     - bcnav_pipeline/nav/footprint.py
     - bcnav_pipeline/nav/global_planner.py
@@ -32,7 +33,7 @@ stages:
     - bcnav_pipeline/nav/local_planner.py
     - bcnav_pipeline/nav/sampling.py
     - bcnav_pipeline/nav/stack.py
-    - bcnav_pipeline/numba_compat.py
+    - bcnav_pipeline/numba_cache.py
     - bcnav_pipeline/parallel/__init__.py
     - bcnav_pipeline/parallel/backends.py
     - bcnav_pipeline/parallel/job_runner.py
@@ -107,6 +108,7 @@ stages:
     - bcnav_pipeline/features.py
     - bcnav_pipeline/nav/__init__.py
     - bcnav_pipeline/nav/costmap.py
+    - bcnav_pipeline/nav/drive.py
     - bcnav_pipeline/nav/dwa_kernel.py
     - bcnav_pipeline/nav/footprint.py
     - bcnav_pipeline/nav/global_planner.py
@@ -114,7 +116,7 @@ stages:
     - bcnav_pipeline/nav/local_planner.py
     - bcnav_pipeline/nav/sampling.py
     - bcnav_pipeline/nav/stack.py
-    - bcnav_pipeline/numba_compat.py
+    - bcnav_pipeline/numba_cache.py
     - bcnav_pipeline/parallel/__init__.py
     - bcnav_pipeline/parallel/backends.py
     - bcnav_pipeline/parallel/job_runner.py
@@ -279,6 +281,7 @@ stages:
     - bcnav_pipeline/features.py
     - bcnav_pipeline/nav/__init__.py
     - bcnav_pipeline/nav/costmap.py
+    - bcnav_pipeline/nav/drive.py
     - bcnav_pipeline/nav/dwa_kernel.py
     - bcnav_pipeline/nav/footprint.py
     - bcnav_pipeline/nav/global_planner.py
@@ -286,7 +289,7 @@ stages:
     - bcnav_pipeline/nav/local_planner.py
     - bcnav_pipeline/nav/sampling.py
     - bcnav_pipeline/nav/stack.py
-    - bcnav_pipeline/numba_compat.py
+    - bcnav_pipeline/numba_cache.py
     - bcnav_pipeline/parallel/__init__.py
     - bcnav_pipeline/parallel/backends.py
     - bcnav_pipeline/parallel/job_runner.py
@@ -384,6 +387,7 @@ stages:
     - bcnav_pipeline/features.py
     - bcnav_pipeline/nav/__init__.py
     - bcnav_pipeline/nav/costmap.py
+    - bcnav_pipeline/nav/drive.py
     - bcnav_pipeline/nav/dwa_kernel.py
     - bcnav_pipeline/nav/footprint.py
     - bcnav_pipeline/nav/global_planner.py
@@ -391,7 +395,7 @@ stages:
     - bcnav_pipeline/nav/local_planner.py
     - bcnav_pipeline/nav/sampling.py
     - bcnav_pipeline/nav/stack.py
-    - bcnav_pipeline/numba_compat.py
+    - bcnav_pipeline/numba_cache.py
     - bcnav_pipeline/parallel/__init__.py
     - bcnav_pipeline/parallel/backends.py
     - bcnav_pipeline/parallel/job_runner.py
@@ -491,7 +495,6 @@ stages:
     - bcnav_pipeline/demos/planner.py
     - bcnav_pipeline/evaluation/__init__.py
     - bcnav_pipeline/evaluation/clearance.py
-    - bcnav_pipeline/evaluation/compiled_drive.py
     - bcnav_pipeline/evaluation/controllers.py
     - bcnav_pipeline/evaluation/episodes.py
     - bcnav_pipeline/evaluation/methods.py
@@ -503,6 +506,7 @@ stages:
     - bcnav_pipeline/features.py
     - bcnav_pipeline/nav/__init__.py
     - bcnav_pipeline/nav/costmap.py
+    - bcnav_pipeline/nav/drive.py
     - bcnav_pipeline/nav/dwa_kernel.py
     - bcnav_pipeline/nav/footprint.py
     - bcnav_pipeline/nav/global_planner.py
@@ -510,7 +514,7 @@ stages:
     - bcnav_pipeline/nav/local_planner.py
     - bcnav_pipeline/nav/sampling.py
     - bcnav_pipeline/nav/stack.py
-    - bcnav_pipeline/numba_compat.py
+    - bcnav_pipeline/numba_cache.py
     - bcnav_pipeline/parallel/__init__.py
     - bcnav_pipeline/parallel/backends.py
     - bcnav_pipeline/parallel/job_runner.py

@@ -9,17 +9,18 @@ from bcnav_pipeline.pipeline import run_stage
 from bcnav_pipeline.training import load_checkpoint
 
 
-def test_finetune_declares_pretrain_checkpoints_as_inputs(tmp_path):
-    params = open_training_project(make_training_project(tmp_path / "p"), "train.seeds=[0]").params
+def test_finetune_declares_the_pretrain_folder_as_input_and_one_folder_per_suite(tmp_path):
+    root = make_training_project(tmp_path / "p")
+    params = open_training_project(root, "train.seeds=[0]").params
     from bcnav_pipeline.stages import finetune
 
     inputs = finetune.STAGE.inputs(params)
-    assert "datasets/simple/human_train" in inputs and "datasets/simple/human_raw" in inputs
-    assert "stages/pretrain/simple/bc/seed-0" in inputs
-    assert not any("bc_human_only" in p for p in inputs)
-    assert finetune.STAGE.outputs(params) == [
-        f"stages/finetune/simple/{m}/seed-0" for m in ("bc", "bojarski", "pfeiffer", "bc_human_only")
-    ]
+    assert inputs == ["datasets/simple/human_train", "stages/pretrain/simple", "datasets/simple/human_raw"]
+    assert finetune.STAGE.outputs(params) == ["stages/finetune/simple"]
+    # the declared paths (and so dvc.yaml) do not change with the seeds or methods enumerated
+    other = open_training_project(root, "train.seeds=[0, 1, 2]", "train.methods=[bc]").params
+    assert finetune.STAGE.outputs(other) == ["stages/finetune/simple"]
+    assert "stages/pretrain/simple" in finetune.STAGE.inputs(other)
 
 
 def test_finetune_starts_from_pretrain_and_trains_every_method(tmp_path):

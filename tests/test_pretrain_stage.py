@@ -45,9 +45,7 @@ def test_pretrain_declares_inputs_and_outputs(tmp_path):
         "datasets/simple/planner_train",
         "datasets/simple/planner_raw",
     ]
-    assert pretrain.STAGE.outputs(params) == [
-        f"stages/pretrain/simple/{m}/seed-{k}" for m in ("bc", "bojarski", "pfeiffer") for k in (0, 1)
-    ]
+    assert pretrain.STAGE.outputs(params) == ["stages/pretrain/simple"]
 
 
 def test_pretrain_writes_a_checkpoint_per_method_and_seed(tmp_path):

@@ -149,6 +149,24 @@ def test_lidar_noise_seeded_and_misses_stay_at_max_range(params):
     assert float(a.lidar_m.max()) <= params.lidar.max_range_m
 
 
+def test_a_scan_from_a_given_pose_is_the_scan_of_the_robot_there():
+    from bcnav_pipeline.worlds import load_world
+
+    world = load_world("urban_train")
+    task = world.tasks[min(world.tasks_of_kind("eval"))]
+    with Simulation(world, SimParams()) as sim:
+        sim.set_pose(*task.start_xy_m, task.start_yaw_rad)
+        there = sim.pose
+        at_robot = sim.scan(lidar_noise_std_m=0.02, rng=np.random.default_rng(5))
+        sim.set_pose(there[0] + 3.0, there[1], there[2] + 1.0)
+        moved = sim.pose
+        from_pose = sim.scan(lidar_noise_std_m=0.02, rng=np.random.default_rng(5), pose=there)
+        assert sim.pose.tobytes() == moved.tobytes()  # the robot stayed where it was
+        assert sim.scan().lidar_m.tobytes() != from_pose.lidar_m.tobytes()
+    assert from_pose.lidar_m.tobytes() == at_robot.lidar_m.tobytes()
+    assert from_pose.semantic.tobytes() == at_robot.semantic.tobytes()
+
+
 def test_lidar_only_scan_is_the_full_scans_lidar_with_the_same_noise():
     from bcnav_pipeline.worlds import load_world
 
@@ -158,10 +176,8 @@ def test_lidar_only_scan_is_the_full_scans_lidar_with_the_same_noise():
         sim.set_pose(*task.start_xy_m, task.start_yaw_rad + 0.3)
         full = sim.scan(lidar_noise_std_m=0.02, rng=np.random.default_rng(5))
         lidar_only = sim.scan(lidar_noise_std_m=0.02, rng=np.random.default_rng(5), semantic=False)
-        starts, ends = sim._caster.robot_frame_rays(lidar_only=True)
     assert lidar_only.semantic is None
     assert lidar_only.lidar_m.tobytes() == full.lidar_m.tobytes()
-    assert len(starts) == len(ends) == 72
     assert full.semantic is not None and full.semantic.shape == (72,)
 
 
@@ -213,20 +229,25 @@ def test_rays_cast_from_the_sensor_frame_read_as_world_frame_rays(world_name):
     from bcnav_pipeline.sim.scene import WORLD_GROUP
     from bcnav_pipeline.worlds import load_world
 
+    from bcnav_pipeline.sim.sensors import RayCaster, build_ray_layout
+
     world = load_world(world_name)
     rng = np.random.default_rng(0)
     width_m, depth_m = world.size_xy_m
-    with Simulation(world, SimParams()) as sim:
-        layout, hit_any = sim._caster.layout, 0
-        starts, ends = sim._caster.robot_frame_rays()
-        assert len(starts) == len(ends) == layout.num_rays
+    params = SimParams()
+    layout = build_ray_layout(params.lidar, params.semantic, params.robot)
+    caster, hit_any = RayCaster(layout, params.lidar.max_range_m), 0
+    starts, ends = caster.robot_frame_rays()
+    assert len(starts) == len(ends) == layout.num_rays
+    assert [len(rays) for rays in caster.robot_frame_rays(lidar_only=True)] == [72, 72]
+    with Simulation(world, params) as sim:
         for x, y, yaw in zip(rng.uniform(0, width_m, 150), rng.uniform(0, depth_m, 150),
                              rng.uniform(-math.pi, math.pi, 150)):
             sim.set_pose(float(x), float(y), float(yaw))
             scan = sim.scan(lidar_noise_std_m=0.0)
-            hits = p.rayTestBatch(*_world_frame_rays(layout, *sim._pose),
+            hits = p.rayTestBatch(*_world_frame_rays(layout, *sim.pose),
                                   collisionFilterMask=WORLD_GROUP, physicsClientId=sim.client_id)
-            reference = sim._caster.readout(hits, sim.scene.is_target_lut)
+            reference = caster.readout(hits, sim.scene.is_target_lut)
             assert scan.lidar_m.tobytes() == reference.lidar_m.tobytes()
             assert scan.semantic.tobytes() == reference.semantic.tobytes()
             hit_any += int((scan.lidar_m < sim.params.lidar.max_range_m).sum())
@@ -256,7 +277,9 @@ def test_readout_converts_hits_to_ranges_targets_and_seeded_noise(params):
     assert clean.lidar_m.tobytes() == (fractions[:nb] * params.lidar.max_range_m).astype(np.float32).tobytes()
 
 
-def test_readout_without_numba_gives_the_compiled_readouts_bytes(params, monkeypatch):
+def test_readout_gives_the_numpy_references_bytes(params):
+    from oracles.scan_readout import reference_readout
+
     from bcnav_pipeline.sim import sensors
 
     layout = sensors.build_ray_layout(params.lidar, params.semantic, params.robot)
@@ -267,17 +290,18 @@ def test_readout_without_numba_gives_the_compiled_readouts_bytes(params, monkeyp
     hits = tuple((int(u), -1, float(f), (0.0, 0.0, 0.0), (0.0, 0.0, 1.0))
                  for u, f in zip(uids, fractions))
     lut = np.array([False, True, False, True, False])
-    compiled = [caster.readout(hits, lut, 0.7, np.random.default_rng(2)),
-                caster.readout(hits[:layout.num_beams], lut, 0.7, np.random.default_rng(2)),
-                caster.readout(hits, lut)]
-    monkeypatch.setattr(sensors, "AVAILABLE", False)
-    plain = [caster.readout(hits, lut, 0.7, np.random.default_rng(2)),
-             caster.readout(hits[:layout.num_beams], lut, 0.7, np.random.default_rng(2)),
-             caster.readout(hits, lut)]
-    for a, b in zip(compiled, plain):
-        assert a.lidar_m.dtype == np.float32 and a.lidar_m.tobytes() == b.lidar_m.tobytes()
-        assert (a.semantic is None) == (b.semantic is None)
-        if a.semantic is not None:
-            assert a.semantic.tobytes() == b.semantic.tobytes()
-    assert compiled[1].semantic is None
-    assert 0.0 in compiled[0].lidar_m or params.lidar.max_range_m in compiled[0].lidar_m  # clipped
+    cases = [(hits, 0.7, 2), (hits[:layout.num_beams], 0.7, 2), (hits, 0.0, None)]
+    for case_hits, noise, seed in cases:
+        def rng_of(seed=seed):
+            return None if seed is None else np.random.default_rng(seed)
+
+        got = caster.readout(case_hits, lut, noise, rng_of())
+        expected = reference_readout(layout, params.lidar.max_range_m, case_hits, lut, noise,
+                                     rng_of())
+        assert got.lidar_m.dtype == np.float32 and got.lidar_m.tobytes() == expected.lidar_m.tobytes()
+        assert (got.semantic is None) == (expected.semantic is None)
+        if got.semantic is not None:
+            assert got.semantic.tobytes() == expected.semantic.tobytes()
+    noisy = caster.readout(hits, lut, 0.7, np.random.default_rng(2))
+    assert 0.0 in noisy.lidar_m or params.lidar.max_range_m in noisy.lidar_m  # clipped
+    assert caster.readout(hits[:layout.num_beams], lut).semantic is None
