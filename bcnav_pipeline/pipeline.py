@@ -33,6 +33,7 @@ from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any, Protocol
 
+from bcnav_pipeline import portability
 from bcnav_pipeline.config import Params
 
 log = logging.getLogger(__name__)
@@ -575,6 +576,7 @@ def run_stage(
                 "outputs": stage.outputs(project.params),
                 "code_version": fingerprint["code"],
                 "package_versions": package_versions(),
+                "platform": portability.describe(),
                 "started_at": started.isoformat(),
                 "ended_at": dt.datetime.now(dt.timezone.utc).isoformat(),
                 "duration_s": round(duration_s, 3),

@@ -19,6 +19,7 @@ from typing import Any
 
 import numpy as np
 
+from bcnav_pipeline import portability
 from bcnav_pipeline.evaluation import methods as Mth
 from bcnav_pipeline.evaluation.metrics import trajectory_inverse_mhd
 from bcnav_pipeline.evaluation.trials import TrialRecord
@@ -194,6 +195,7 @@ def _small_model_kernels() -> Iterator[None]:
 
 def run_job(job: EvalJob) -> list[TrialRollout]:
     """Run a job's trials (in whatever process this is)."""
+    portability.require()
     with _small_model_kernels():
         return _run_job(job)
 
@@ -309,7 +311,8 @@ def _run_ray(jobs: Sequence[EvalJob], address: str | None,
     started = False
     if not ray.is_initialized():
         ray.init(address=address, include_dashboard=False, log_to_driver=False,
-                 runtime_env={"env_vars": {"PYTHONPATH": os.environ.get("PYTHONPATH", "")}})
+                 runtime_env={"env_vars": {"PYTHONPATH": os.environ.get("PYTHONPATH", ""),
+                                           **portability.worker_environment()}})
         started = True
     try:
         remote = ray.remote(num_cpus=1)(run_job)

@@ -20,6 +20,7 @@ from typing import Any
 
 import torch
 
+from bcnav_pipeline import portability
 from bcnav_pipeline.constants import (
     ACTION,
     OBS_BEARING_STACK,
@@ -93,6 +94,7 @@ def run_job(
 
     ``ticks``: a queue that receives one ``1`` per finished epoch (progress across processes).
     """
+    portability.require()
     torch.set_num_threads(job.num_threads)
     if table is None:
         table = load_table(job.data_root, job.method)
