@@ -7,25 +7,20 @@ trained weights of one seed drift apart from one machine to the next. Pinned her
 that every x86-64 CPU with AVX2 and FMA runs (``x86-64-v3``: Intel since Haswell, 2013; AMD
 since Excavator and every Zen):
 
-============================  =================================  ==================================
-what                          setting                            without it
-============================  =================================  ==================================
-torch's ATen kernels          ``ATEN_CPU_CAPABILITY=avx2``       AVX-512 kernels where present
-MKL (torch's matrix products) ``MKL_CBWR=COMPATIBLE``            per-CPU, per-vendor code branch;
-                                                                 the only branch MKL gives the
-                                                                 same results on Intel and AMD
-OpenBLAS (numpy, scipy, the   ``OPENBLAS_CORETYPE=Haswell``      SkylakeX kernels on AVX-512 CPUs
-numba kernels' ``np.dot``)
-numba                         ``NUMBA_CPU_NAME=x86-64-v3``,      code for the host CPU (fastmath
-                              ``NUMBA_CPU_FEATURES=""``          loops vectorise by its width)
-numpy's dispatched loops      ``NPY_DISABLE_CPU_FEATURES``       AVX-512 loops (SVML arithmetic
-                              ``= AVX512...``                    with other last bits)
-============================  =================================  ==================================
+* torch's ATen kernels: ``ATEN_CPU_CAPABILITY=avx2`` (else AVX-512 kernels where present);
+* MKL, torch's matrix products: ``MKL_CBWR=COMPATIBLE``, the one MKL code branch that gives
+  the same results on Intel and AMD (else a branch per CPU and vendor);
+* OpenBLAS (numpy, scipy, the numba kernels' ``np.dot``): ``OPENBLAS_CORETYPE=Haswell`` (else
+  SkylakeX kernels on AVX-512 CPUs) and ``OPENBLAS_NUM_THREADS=1`` (else split by core count);
+* numba: ``NUMBA_CPU_NAME=x86-64-v3`` with ``NUMBA_CPU_FEATURES=""`` (else code for the host
+  CPU, whose vector width decides how the ``fastmath`` loops reassociate their sums);
+* numpy's dispatched loops: ``NPY_DISABLE_CPU_FEATURES`` lists the AVX-512 targets (else
+  AVX-512 loops, SVML-derived for transcendental functions, with other last bits).
 
 Not pinned, because they are already the same on every such CPU: glibc's libm picks its FMA
 variants on every CPU with FMA and AVX2 (it has no AVX-512 variants; a CPU without FMA gets
 others, which is why the level excludes those CPUs); oneDNN is switched off wherever models
-compute (``training/loop.py``, ``evaluation/jobs.py``); thread counts come from params;
+compute (``training/loop.py``, ``evaluation/jobs.py``); torch's thread counts come from params;
 numba's ``fastmath`` and ``error_model`` are compile options written in the code, so with the
 target pinned they give the same machine code everywhere.
 
@@ -65,6 +60,7 @@ PINNED_ENVIRONMENT: dict[str, str] = {
     "ATEN_CPU_CAPABILITY": "avx2",
     "MKL_CBWR": "COMPATIBLE",
     "OPENBLAS_CORETYPE": OPENBLAS_CORE,
+    "OPENBLAS_NUM_THREADS": "1",
     "NUMBA_CPU_NAME": LEVEL,
     "NUMBA_CPU_FEATURES": "",
     "NPY_DISABLE_CPU_FEATURES": " ".join(NUMPY_DISABLED),
