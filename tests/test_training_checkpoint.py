@@ -110,3 +110,11 @@ def test_save_then_load_round_trip(tmp_path):
     assert not (tmp_path / "training_state.pt").exists()
     x = torch.rand(5, 38)
     assert torch.equal(loaded(x), policy.eval()(x))
+
+
+def test_the_same_weights_give_the_same_bytes(tmp_path) -> None:
+    torch.manual_seed(0)
+    policy = make_policy("bc", default_config("bc"), stats={})
+    files = [save_checkpoint(tmp_path / f"c{k}", policy, epochs_done=1) / "model.safetensors"
+             for k in range(8)]
+    assert len({path.read_bytes() for path in files}) == 1

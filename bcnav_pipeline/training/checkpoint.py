@@ -60,7 +60,9 @@ def save_checkpoint(
     directory.mkdir(parents=True, exist_ok=True)
     state = {k: v.detach().contiguous().clone() for k, v in policy.model.state_dict().items()}
     tmp = directory / (MODEL_FILE + ".tmp")
-    save_file(state, str(tmp), metadata={"format": FORMAT, "method": policy.method})
+    # One metadata entry: safetensors writes its metadata map in a random order per call (a Rust
+    # HashMap), and the same weights must give the same bytes. The method is in config.json.
+    save_file(state, str(tmp), metadata={"format": FORMAT})
     os.replace(tmp, directory / MODEL_FILE)
     _atomic_write_json(directory / STATS_FILE, policy.stats)
     _atomic_write_json(
