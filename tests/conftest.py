@@ -18,6 +18,9 @@ os.environ.setdefault("HF_HUB_OFFLINE", "1")
 os.environ.setdefault("HF_DATASETS_OFFLINE", "1")
 os.environ.setdefault("DVC_NO_ANALYTICS", "1")
 os.environ.setdefault("MPLBACKEND", "Agg")
+# Before numpy, torch and numba load: pins their CPU dispatch (bcnav_pipeline.portability), so
+# tests run the kernels the pipeline runs.
+import bcnav_pipeline  # noqa: E402,F401
 # LeRobotDataset loads copy parquet into the datasets cache; keep the tests' copies out of ~/.cache.
 if "HF_DATASETS_CACHE" not in os.environ:
     _hf_cache = tempfile.mkdtemp(prefix="bcnav-test-hf-datasets-")
