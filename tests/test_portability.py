@@ -113,6 +113,21 @@ def test_worker_environment_carries_the_pins() -> None:
     assert {k: env[k] for k in portability.PINNED_ENVIRONMENT} == portability.PINNED_ENVIRONMENT
 
 
+def test_run_json_records_the_cpu_and_the_dispatch_levels(fake_project) -> None:
+    from bcnav_pipeline.pipeline import run_stage
+    from bcnav_pipeline.project import open_project
+    from conftest import fake_registry
+
+    run_stage(open_project(root=fake_project, registry=fake_registry()), "numbers")
+    record = json.loads((fake_project / "stages/numbers/run.json").read_text())["platform"]
+    assert record["mode"] == "x86-64-v3"
+    assert record["cpu"]["model"] == portability.cpu_info().get("model name")
+    assert "avx2" in record["cpu"]["flags"]
+    assert record["environment"]["ATEN_CPU_CAPABILITY"] == "avx2"
+    assert record["libraries"]["numpy"]["dispatch_enabled"][-1] == "AVX2"
+    assert record["problems"] == []
+
+
 def _tiny_project(root: Path) -> Path:
     """Planner datasets for pretrain, fixed (untrained) finetuned checkpoints and human demos
     for evaluate, on the built-in simple suite."""
