@@ -40,6 +40,7 @@ stages:
     - bcnav_pipeline/parallel/progress.py
     - bcnav_pipeline/parallel/result_store.py
     - bcnav_pipeline/parallel/world_cache.py
+    - bcnav_pipeline/portability.py
     - bcnav_pipeline/sim/__init__.py
     - bcnav_pipeline/sim/kinematic.py
     - bcnav_pipeline/sim/robot.py
@@ -123,6 +124,7 @@ stages:
     - bcnav_pipeline/parallel/progress.py
     - bcnav_pipeline/parallel/result_store.py
     - bcnav_pipeline/parallel/world_cache.py
+    - bcnav_pipeline/portability.py
     - bcnav_pipeline/sim/__init__.py
     - bcnav_pipeline/sim/kinematic.py
     - bcnav_pipeline/sim/robot.py
@@ -180,6 +182,7 @@ stages:
     - bcnav_pipeline/data/validate.py
     - bcnav_pipeline/data/writer.py
     - bcnav_pipeline/features.py
+    - bcnav_pipeline/portability.py
     - bcnav_pipeline/stages/segment.py
     - bcnav_pipeline/transforms/__init__.py
     - bcnav_pipeline/transforms/augment.py
@@ -229,6 +232,7 @@ stages:
     - bcnav_pipeline/data/validate.py
     - bcnav_pipeline/data/writer.py
     - bcnav_pipeline/features.py
+    - bcnav_pipeline/portability.py
     - bcnav_pipeline/stages/augment.py
     - bcnav_pipeline/stages/segment.py
     - bcnav_pipeline/transforms/__init__.py
@@ -321,6 +325,7 @@ stages:
     - bcnav_pipeline/policies/policy.py
     - bcnav_pipeline/policies/processor_base.py
     - bcnav_pipeline/policies/registry.py
+    - bcnav_pipeline/portability.py
     - bcnav_pipeline/sim/__init__.py
     - bcnav_pipeline/sim/kinematic.py
     - bcnav_pipeline/sim/robot.py
@@ -427,6 +432,7 @@ stages:
     - bcnav_pipeline/policies/policy.py
     - bcnav_pipeline/policies/processor_base.py
     - bcnav_pipeline/policies/registry.py
+    - bcnav_pipeline/portability.py
     - bcnav_pipeline/sim/__init__.py
     - bcnav_pipeline/sim/kinematic.py
     - bcnav_pipeline/sim/robot.py
@@ -546,6 +552,7 @@ stages:
     - bcnav_pipeline/policies/policy.py
     - bcnav_pipeline/policies/processor_base.py
     - bcnav_pipeline/policies/registry.py
+    - bcnav_pipeline/portability.py
     - bcnav_pipeline/report/__init__.py
     - bcnav_pipeline/report/loaders.py
     - bcnav_pipeline/report/templates/report.css
@@ -632,6 +639,7 @@ stages:
     - bcnav_pipeline/evaluation/metrics.py
     - bcnav_pipeline/evaluation/summary.py
     - bcnav_pipeline/evaluation/trials.py
+    - bcnav_pipeline/portability.py
     - bcnav_pipeline/report/__init__.py
     - bcnav_pipeline/report/build.py
     - bcnav_pipeline/report/figures.py

@@ -178,8 +178,8 @@ def test_run_json_has_provenance(fake_project):
     assert "numpy" in info["package_versions"]
     assert info["duration_s"] >= 0 and info["started_at"] <= info["ended_at"]
     assert "git_sha" in info
-    assert info["cpu"]["logical_cores"] >= 1 and isinstance(info["cpu"]["flags"], list)
-    assert "dispatch" in info
+    assert info["platform"]["cpu"]["logical_cores"] >= 1 and isinstance(info["platform"]["cpu"]["flags"], list)
+    assert info["platform"]["mode"] in ("x86-64-v3", "native")
 
 
 def test_force_reruns_an_up_to_date_stage(fake_project):

@@ -17,6 +17,7 @@ from typing import Any
 
 import numpy as np
 
+from bcnav_pipeline import portability
 from bcnav_pipeline.config import Params
 from bcnav_pipeline.evaluation import clearance, controllers, methods
 from bcnav_pipeline.evaluation.metrics import trajectory_inverse_mhd
@@ -80,6 +81,7 @@ def _small_model_kernels() -> Iterator[None]:
 
 def run_job(job: EvalJob) -> list[TrialRollout]:
     """Run a job's trials, one :class:`TrialRollout` each, in trial order."""
+    portability.require()
     with _small_model_kernels():
         return _run_job(job)
 

@@ -15,6 +15,7 @@ from collections.abc import Callable, Iterator, Sequence
 from concurrent import futures
 from typing import Any
 
+from bcnav_pipeline import portability
 from bcnav_pipeline.parallel.progress import call_with_sink, progress_sink
 
 logger = logging.getLogger(__name__)
@@ -115,7 +116,8 @@ class RayCluster:
         if not ray.is_initialized():
             try:
                 ray.init(address=address, include_dashboard=False, log_to_driver=False,
-                         runtime_env={"env_vars": {"PYTHONPATH": os.environ.get("PYTHONPATH", "")}})
+                         runtime_env={"env_vars": {"PYTHONPATH": os.environ.get("PYTHONPATH", ""),
+                                                           **portability.worker_environment()}})
             except ConnectionError as exc:
                 raise ExecutorError(f"parallel.ray_address {address!r}: {exc}") from exc
             self._started = True

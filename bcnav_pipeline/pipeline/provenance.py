@@ -9,14 +9,14 @@ were.
 from __future__ import annotations
 
 import datetime as dt
-import functools
 import importlib.metadata
-import os
 import platform
 import subprocess
 import sys
 from pathlib import Path
 from typing import Any
+
+from bcnav_pipeline import portability
 
 TRACKED_PACKAGES = (
     "bcnav",
@@ -30,11 +30,6 @@ TRACKED_PACKAGES = (
     "pydantic",
     "typer",
     "numba",
-)
-#: CPU flags that decide which vector kernels numeric libraries dispatch to.
-DISPATCH_FLAGS = (
-    "sse4_2", "avx", "avx2", "fma", "f16c", "avx512f", "avx512dq", "avx512bw", "avx512vl",
-    "avx512_vnni", "avx512_bf16", "amx_tile", "amx_bf16", "neon", "asimd", "sve",
 )
 
 
@@ -73,44 +68,6 @@ def package_versions() -> dict[str, str | None]:
     return versions
 
 
-@functools.cache
-def cpu_facts() -> dict[str, Any]:
-    """The CPU model, architecture, core count and which dispatch-relevant flags it has."""
-    model, flags = _cpuinfo()
-    return {
-        "model": model or platform.processor() or None,
-        "machine": platform.machine(),
-        "logical_cores": os.cpu_count(),
-        "flags": [flag for flag in DISPATCH_FLAGS if flag in flags],
-    }
-
-
-def _cpuinfo() -> tuple[str | None, set[str]]:
-    try:
-        text = Path("/proc/cpuinfo").read_text()
-    except OSError:
-        return None, set()
-    model, flags = None, set()
-    for line in text.splitlines():
-        key, _, value = line.partition(":")
-        key = key.strip()
-        if key in ("model name", "Processor", "cpu model") and model is None:
-            model = value.strip()
-        elif key in ("flags", "Features") and not flags:
-            flags = set(value.split())
-    return model, flags
-
-
-def dispatch_levels() -> dict[str, Any]:
-    """The instruction-set levels numeric libraries dispatch to in this process, for
-    ``run.json`` (e.g. ``{"torch": "AVX2", "numba": "haswell"}``).
-
-    The hook for pinning portable kernels: whoever pins torch / oneDNN / BLAS / numba dispatch
-    reports the levels in use here; until then nothing is pinned and this is empty.
-    """
-    return {}
-
-
 def code_state(root: Path) -> dict[str, Any]:
     """Git SHA and dirty flag of the checkout at ``root``."""
     return {"git_sha": git_sha(root), "git_dirty": git_dirty(root)}
@@ -145,8 +102,7 @@ def run_record(
         "outputs": outputs,
         "code_version": fingerprint["code"],
         "package_versions": package_versions(),
-        "cpu": cpu_facts(),
-        "dispatch": dispatch_levels(),
+        "platform": portability.describe(),
         "started_at": started_at,
         "ended_at": now_utc(),
         "duration_s": round(duration_s, 3),

@@ -22,6 +22,7 @@ from typing import Any
 
 import torch
 
+from bcnav_pipeline import portability
 from bcnav_pipeline.constants import (
     ACTION,
     OBS_BEARING_STACK,
@@ -258,6 +259,7 @@ def run_job(job: TrainJob, table: FrameTable | None = None) -> dict[str, Any]:
     """Run ``job`` (reading its data unless ``table`` is given) in this process with
     ``job.num_threads`` torch threads; returns its summary. Each finished epoch is reported as
     one unit of progress (:func:`bcnav_pipeline.parallel.report_progress`)."""
+    portability.require()
     torch.set_num_threads(job.num_threads)
     if table is None:
         table = load_table(job.data_root, job.method)
