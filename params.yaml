@@ -47,7 +47,6 @@ nav:
     resolution_m: 0.05
     inflation_radius_m: 0.55
     cost_scaling_factor: 10.0
-    semantic_extra_inflation_m: 1.0
   local:
     sim_time_s: 1.5
     linear_samples: 7

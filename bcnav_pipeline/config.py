@@ -131,9 +131,6 @@ class CostmapParams(_Section):
     resolution_m: float = Field(0.05, gt=0, le=1.0, description="Cell size [m].")
     inflation_radius_m: float = Field(0.55, ge=0, description="Inflation radius [m] (Nav2).")
     cost_scaling_factor: float = Field(10.0, gt=0, description="Exponential decay [1/m] (Nav2).")
-    semantic_extra_inflation_m: float = Field(
-        1.0, ge=0, description="Extra inflation around target-labelled obstacles [m]."
-    )
 
 
 class LocalPlannerParams(_Section):

@@ -82,22 +82,6 @@ def test_rotated_box_and_cylinder_are_rasterised():
     assert cell(7.0, 3.25) and not cell(7.0, 3.45)
 
 
-def test_semantic_band_only_around_target_obstacles():
-    params = CostmapParams(semantic_extra_inflation_m=1.0)
-    world = make_world(
-        [box("blue", 3.0, 3.0, 0.5, 0.5, label="blue_box"), box("red", 7.0, 3.0, 0.5, 0.5)],
-        targets=("blue_box",),
-    )
-    plain = build_costmap(world, params, RobotParams())
-    berth = build_costmap(world, params, RobotParams(), semantic_extra_inflation_m=1.0)
-    near_blue = np.array([3.0 + 0.25 + 0.9, 3.0])  # 0.9 m from the target's face
-    near_red = np.array([7.0 + 0.25 + 0.9, 3.0])
-    assert plain.cost_at(near_blue) == 0 and plain.cost_at(near_red) == 0
-    assert berth.cost_at(near_blue) == MAX_NON_OBSTACLE  # traversable but strongly avoided
-    assert berth.cost_at(near_red) == 0
-    assert berth.cost_at(np.array([3.0 + 0.25 + 2.0, 3.0])) == 0  # past band + inflation
-
-
 def test_window_keeps_world_coordinates():
     world = make_world([box("b", 5.0, 3.0, 1.0, 1.0)])
     cm = build_costmap(world, CostmapParams(resolution_m=0.1), RobotParams())

@@ -78,7 +78,7 @@ def test_global_plan_goes_through_the_door_and_keeps_out_of_lethal_space():
 
 def test_global_plan_raises_when_the_goal_is_walled_off():
     world = make_world([wall("split", 5.0, 3.0, 0.2, 6.0)])
-    planner = GlobalPlanner(build_costmap(world, CostmapParams(), RobotParams(), 0.0, 0.1))
+    planner = GlobalPlanner(build_costmap(world, CostmapParams(), RobotParams(), resolution_m=0.1))
     with pytest.raises(NoPathError, match="no path from"):
         planner.plan(np.array([2.0, 3.0]), np.array([8.0, 3.0]))
 

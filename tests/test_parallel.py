@@ -86,9 +86,9 @@ def test_one_world_cache_per_process() -> None:
         sim, stack = world_runtime("simple_train", params.sim, params.nav)
         assert cached_simulation("simple_train", params.sim) is sim
         assert cached_nav_stack("simple_train", params.nav, params.sim) is stack
-        wider = cached_nav_stack("simple_train", params.nav, params.sim,
-                                 semantic_extra_inflation_m=1.5)
-        assert wider is not stack
+        other_nav = params.nav.model_copy(deep=True)
+        other_nav.costmap.inflation_radius_m = 0.8
+        assert cached_nav_stack("simple_train", other_nav, params.sim) is not stack
         other = params.model_copy(deep=True)
         other.sim.lidar.max_range_m = 5.0
         assert cached_simulation("simple_train", other.sim) is not sim

@@ -50,7 +50,7 @@ def script_jobs(suite: SuiteParams, params: Params) -> list[ScriptJob]:
     if suite.test_world != suite.train_world:
         wanted += [(suite.test_world, "eval", ingest.eval_demos_per_task)]
     for world_name, kind, count in wanted:
-        world = load_world(world_name)
+        world = load_world(world_name, robot=params.sim.robot)
         for task_id in sorted(world.tasks_of_kind(kind)):
             for k in range(count):
                 jobs.append(ScriptJob(world_name, task_id, k,
@@ -62,7 +62,7 @@ def run_script_job(job: ScriptJob, params: Params) -> Recording:
     """Drive one scripted demonstration in the simulator."""
     router = cached_nav_stack(job.world, params.nav, params.sim).global_planner
     rec = scripted_demo(
-        cached_simulation(job.world, params.sim), router, load_world(job.world), job.task_id,
+        cached_simulation(job.world, params.sim), router, load_world(job.world, robot=params.sim.robot), job.task_id,
         params.ingest.scripted, params.sim.robot, params.sim.control_rate_hz,
         params.sim.semantic.max_range_m, job.seed,
     )
@@ -71,5 +71,5 @@ def run_script_job(job: ScriptJob, params: Params) -> Recording:
 
 def run_episode_job(rec: Recording, params: Params) -> Episode:
     """Re-simulate one validated recording into a raw episode."""
-    return recording_to_episode(rec, load_world(rec.world),
+    return recording_to_episode(rec, load_world(rec.world, robot=params.sim.robot),
                                 cached_simulation(rec.world, params.sim), params.sim.control_rate_hz)

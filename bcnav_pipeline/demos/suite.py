@@ -45,7 +45,7 @@ def sort_and_validate(
                 f"({suite.train_world}, {suite.test_world})"
             )
         try:
-            world = load_world(rec.world)
+            world = load_world(rec.world, robot=params.sim.robot)
         except WorldFileError as exc:
             raise RecordingError(f"{rec.origin}: {exc}") from None
         validate_recording(

@@ -11,11 +11,6 @@ follow Nav2 (uint8):
 * ``252 * exp(-scaling * (d - inscribed))`` for ``inscribed < d <= inflation radius``;
 * 0 beyond.
 
-The semantic option (:func:`build_costmap` ``semantic_extra_inflation_m > 0``) adds, around
-obstacles whose label is one of ``world.target_labels``, a band of width
-``semantic_extra_inflation_m`` at cost 252 (traversable but strongly avoided) past the
-inscribed radius, followed by the same exponential decay: the "wide berth" the human keeps.
-
 Alongside the costs the costmap keeps ``clearance_m``, a conservative distance from each cell
 point to the nearest obstacle [m] (the Euclidean distance transform less one cell diagonal,
 which bounds both the rasterisation and the cell-lookup error), which the local planner uses for
@@ -216,16 +211,11 @@ def inflate(
     inscribed_radius_m: float,
     inflation_radius_m: float,
     cost_scaling_factor: float,
-    plateau_m: float = 0.0,
 ) -> np.ndarray:
-    """Nav2 inflation cost (uint8) from a distance-to-obstacle field [m].
-
-    ``plateau_m`` > 0 keeps cost 252 for ``inscribed < d <= inscribed + plateau`` and shifts the
-    exponential decay (and the inflation radius) outwards by the same amount.
-    """
+    """Nav2 inflation cost (uint8) from a distance-to-obstacle field [m]."""
     cost = np.zeros(distance_m.shape, dtype=np.uint8)
-    band = (distance_m > inscribed_radius_m) & (distance_m <= inflation_radius_m + plateau_m)
-    excess_m = np.maximum(distance_m[band] - inscribed_radius_m - plateau_m, 0.0)
+    band = (distance_m > inscribed_radius_m) & (distance_m <= inflation_radius_m)
+    excess_m = np.maximum(distance_m[band] - inscribed_radius_m, 0.0)
     decay = MAX_NON_OBSTACLE * np.exp(-cost_scaling_factor * excess_m)
     cost[band] = np.floor(decay).astype(np.uint8)
     cost[distance_m <= inscribed_radius_m] = INSCRIBED
@@ -237,14 +227,12 @@ def build_costmap(
     world: World,
     params: CostmapParams,
     robot: RobotParams,
-    semantic_extra_inflation_m: float = 0.0,
     resolution_m: float | None = None,
 ) -> Costmap:
     """The costmap of ``world`` (module docstring): obstacles and the outer edge are lethal.
 
     ``resolution_m`` overrides ``params.resolution_m`` (the global planner uses a coarser
-    grid). ``semantic_extra_inflation_m`` > 0 adds the wide-berth band around target-labelled
-    obstacles (the human stand-in); the default 0 is the plain Nav2 costmap.
+    grid).
     """
     res_m = params.resolution_m if resolution_m is None else resolution_m
     footprint = Footprint.from_robot(robot)
@@ -256,14 +244,6 @@ def build_costmap(
         distance_m, footprint.inscribed_radius_m, params.inflation_radius_m,
         params.cost_scaling_factor,
     )
-    targets = world.target_obstacles()
-    if semantic_extra_inflation_m > 0 and targets:
-        target_distance_m = _distance_m(rasterize_obstacles(world, res_m, targets), res_m)
-        semantic = inflate(
-            target_distance_m, footprint.inscribed_radius_m, params.inflation_radius_m,
-            params.cost_scaling_factor, plateau_m=semantic_extra_inflation_m,
-        )
-        cost = np.maximum(cost, semantic)
     clearance_m = np.maximum(distance_m - math.sqrt(2.0) * res_m, 0.0).astype(np.float32)
     return Costmap(
         cost=cost,

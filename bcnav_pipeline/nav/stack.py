@@ -29,15 +29,12 @@ class NavStack:
         world: World,
         nav: NavParams,
         sim: SimParams,
-        semantic_extra_inflation_m: float = 0.0,
     ) -> NavStack:
-        """Build the stack; ``semantic_extra_inflation_m`` > 0 gives the global planner the
-        wide berth around target-labelled obstacles (the human stand-in). The local planner's
-        costmap is always the plain one (its collision checks need the true geometry)."""
+        """Build the stack: the local planner's costmap at full resolution (its collision checks
+        need the true geometry), the global planner's on its coarser grid."""
         costmap = build_costmap(world, nav.costmap, sim.robot)
         planning = build_costmap(
             world, nav.costmap, sim.robot,
-            semantic_extra_inflation_m=semantic_extra_inflation_m,
             resolution_m=nav.global_planner.resolution_m,
         )
         local = DWAPlanner(

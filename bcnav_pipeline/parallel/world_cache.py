@@ -11,7 +11,6 @@ the least recently used ones are closed beyond :data:`MAX_CACHED` of each kind.
 from __future__ import annotations
 
 import atexit
-import json
 from collections import OrderedDict
 from typing import TYPE_CHECKING, Any
 
@@ -29,8 +28,8 @@ _simulations: OrderedDict[tuple[str, ...], Any] = OrderedDict()
 _nav_stacks: OrderedDict[tuple[str, ...], Any] = OrderedDict()
 
 
-def _world_key(world_name: str) -> tuple[Any, str]:
-    world = load_world(world_name)
+def _world_key(world_name: str, sim: SimParams) -> tuple[Any, str]:
+    world = load_world(world_name, robot=sim.robot)
     return world, world.model_dump_json()
 
 
@@ -47,7 +46,7 @@ def _remember(cache: OrderedDict[tuple[str, ...], Any], key: tuple[str, ...], va
 def cached_simulation(world_name: str, sim: SimParams) -> Simulation:
     """This process's simulation of ``world_name`` with ``sim`` params (its own generator is
     seeded 0 when built)."""
-    world, world_json = _world_key(world_name)
+    world, world_json = _world_key(world_name, sim)
     key = (world_name, world_json, sim.model_dump_json())
     if key in _simulations:
         _simulations.move_to_end(key)
@@ -57,18 +56,16 @@ def cached_simulation(world_name: str, sim: SimParams) -> Simulation:
     return _remember(_simulations, key, Simulation(world, sim, seed=0))
 
 
-def cached_nav_stack(world_name: str, nav: NavParams, sim: SimParams,
-                     semantic_extra_inflation_m: float = 0.0) -> NavStack:
+def cached_nav_stack(world_name: str, nav: NavParams, sim: SimParams) -> NavStack:
     """This process's navigation stack of ``world_name`` (see ``NavStack.build``)."""
-    world, world_json = _world_key(world_name)
-    key = (world_name, world_json, nav.model_dump_json(), sim.model_dump_json(),
-           json.dumps(semantic_extra_inflation_m))
+    world, world_json = _world_key(world_name, sim)
+    key = (world_name, world_json, nav.model_dump_json(), sim.model_dump_json())
     if key in _nav_stacks:
         _nav_stacks.move_to_end(key)
         return _nav_stacks[key]
     from bcnav_pipeline.nav.stack import NavStack
 
-    stack = NavStack.build(world, nav, sim, semantic_extra_inflation_m=semantic_extra_inflation_m)
+    stack = NavStack.build(world, nav, sim)
     return _remember(_nav_stacks, key, stack)
 
 

@@ -37,7 +37,7 @@ def run(ctx: StageContext) -> None:
             tables.append(loaders.load_trials(ctx.input_path(loaders.trials_path(suite))))
             demos.update(loaders.load_human_demos(ctx.input_path(loaders.human_eval_path(suite))))
             for name in (pair.train_world, pair.test_world):
-                worlds[name] = load_world(name)
+                worlds[name] = load_world(name, robot=p.sim.robot)
         except (ValueError, WorldFileError) as exc:
             raise StageInputError(str(exc)) from None
     inputs = ReportInputs(
