@@ -8,6 +8,7 @@ import subprocess
 import sys
 
 import pytest
+from conftest import REPO_ROOT as REPO
 
 
 def bcnav(root, *args, env=None):
@@ -132,3 +133,13 @@ def test_a_bad_stage_module_exits_2_with_one_line(fake_project, modules, message
     assert out.returncode == 2
     assert message in out.stderr and "Traceback" not in out.stderr
     assert len(out.stderr.strip().splitlines()) == 1
+
+
+def test_bench_lists_the_benchmarks_and_not_their_helpers() -> None:
+    from bcnav_pipeline.cli.bench import _available
+
+    names = _available()
+    assert "synthetic_data" not in names
+    assert set(names) == {"baselines", "data", "evaluate", "nav", "sim", "train"}
+    for name in names:
+        assert (REPO / "bcnav_pipeline" / "benchmarks" / f"{name}.py").exists()

@@ -3,18 +3,16 @@
 from __future__ import annotations
 
 import importlib
-import pkgutil
 
 import typer
 
 from bcnav_pipeline.cli._common import fail
 
 
-
 def _available() -> list[str]:
-    from bcnav_pipeline import benchmarks
+    from bcnav_pipeline.benchmarks import BENCHMARKS
 
-    return sorted(m.name for m in pkgutil.iter_modules(benchmarks.__path__) if not m.name.startswith("_"))
+    return sorted(BENCHMARKS)
 
 
 CONTEXT_SETTINGS = {"allow_extra_args": True, "ignore_unknown_options": True, "help_option_names": []}
