@@ -505,6 +505,7 @@ stages:
     - bcnav_pipeline/evaluation/episodes.py
     - bcnav_pipeline/evaluation/methods.py
     - bcnav_pipeline/evaluation/metrics.py
+    - bcnav_pipeline/evaluation/parts.py
     - bcnav_pipeline/evaluation/plan.py
     - bcnav_pipeline/evaluation/rollout.py
     - bcnav_pipeline/evaluation/trials.py
@@ -605,8 +606,10 @@ stages:
     outs:
     - stages/evaluate/simple/trials.parquet
     - datasets/simple/eval_rollouts
+    - stages/evaluate/simple/units
     - stages/evaluate/urban/trials.parquet
     - datasets/urban/eval_rollouts
+    - stages/evaluate/urban/units
   report:
     cmd: bcnav stage run report --force
     deps:

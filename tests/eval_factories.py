@@ -34,6 +34,7 @@ from bcnav_pipeline.evaluation.methods import (
     PROPOSED,
 )
 from bcnav_pipeline.evaluation.metrics import average_demonstration, trajectory_inverse_mhd
+from bcnav_pipeline.evaluation.plan import UNTRAINED_SEED
 from bcnav_pipeline.evaluation.trials import TrialRecord, trials_frame
 from bcnav_pipeline.worlds import Obstacle, SpawnRegion, Task, World
 
@@ -128,7 +129,7 @@ def synthetic_trials(
             passed = clearance.passed_groups(reference, clearance.target_groups(world, 0.67))
             for method in methods:
                 p_success, noise_m = _PROFILE.get(method, (0.5, 1.0))
-                for s in (seeds[:1] if method == PLANNER else seeds):
+                for s in ((UNTRAINED_SEED,) if method == PLANNER else seeds):
                     for k in range(trials_per_task):
                         traj = _rollout(reference, noise_m, rng)
                         success = bool(rng.random() < p_success)

@@ -77,8 +77,9 @@ def _kill_resume_compare(tmp_path: Path, monkeypatch, *sets: str) -> None:
     assert not (root / "stages/evaluate" / SCRATCH_DIRNAME).exists()
     after_resume = _files(root)
 
-    # uninterrupted, from scratch, in this process
-    run_stage(open_project(root, overrides=["evaluate.workers=1"]), "evaluate", force=True)
+    # uninterrupted, from scratch (no unit reused), in this process
+    run_stage(open_project(root, overrides=["evaluate.workers=1"]), "evaluate", force=True,
+              reuse=False)
     assert json.loads((root / "stages/evaluate/run.json").read_text())["records"][
         "jobs_resumed"] == 0
     assert _files(root) == after_resume

@@ -1,8 +1,12 @@
 """Which evaluation jobs a run has: one per (suite, world, eval task, method, training seed)
-and chunk of trial indices, as plain picklable data (:class:`EvalJob`).
+and chunk of trial indices, as plain picklable data (:class:`EvalJob`), grouped into units of
+reuse (:class:`EvalUnit`: one per suite, method and training seed).
 
 A method's checkpoint comes from :data:`CHECKPOINT_OF`; the planner needs none and runs once,
-under the first training seed. :func:`job_costs` ranks the jobs for a pool (longest first).
+whatever ``train.seeds`` is: one unit with no seed, whose rows carry :data:`UNTRAINED_SEED`.
+Every trial seeds itself from (evaluation seed, world, task, trial index) alone
+(:func:`~bcnav_pipeline.evaluation.rollout.trial_rngs`), so a unit's results do not depend on
+which other units the plan has. :func:`job_costs` ranks the jobs for a pool (longest first).
 """
 
 from __future__ import annotations
@@ -34,6 +38,14 @@ CHECKPOINT_OF: dict[str, tuple[str, str] | None] = {
 #: Trials per job: small enough to balance the pool, large enough to amortise the job.
 TRIALS_PER_JOB = 10
 
+#: The ``seed`` column of the rows of a method without training (the planner): it runs once, the
+#: same whatever ``train.seeds`` holds.
+UNTRAINED_SEED = 0
+
+#: Params keys that only say which units the stage has (suites, methods, training seeds): none
+#: of them is part of one unit's result, whose own suite, method and seed are in its key.
+UNIT_ENUMERATING_KEYS = ("suites", "train.seeds", "train.methods", "evaluate.methods")
+
 
 def checkpoint_dir(method: str, suite: str, seed: int) -> str | None:
     """The checkpoint folder (relative to the project root) a method is evaluated with."""
@@ -61,6 +73,47 @@ def evaluable_methods(params: Any) -> list[str]:
 
 
 @dataclass(frozen=True)
+class EvalUnit:
+    """A unit of reuse of the ``evaluate`` stage: every trial of one method (and training seed)
+    in one suite. ``seed`` is None for a method without training (one unit whatever the seeds);
+    ``checkpoint`` is the project-relative checkpoint folder it runs, or None."""
+
+    suite: str
+    method: str
+    seed: int | None
+    checkpoint: str | None
+
+    @property
+    def key(self) -> str:
+        return unit_key(self.suite, self.method, self.seed)
+
+    @property
+    def job_seed(self) -> int:
+        """The training seed its jobs and rows carry."""
+        return UNTRAINED_SEED if self.seed is None else self.seed
+
+
+def unit_key(suite: str, method: str, seed: int | None) -> str:
+    """``<suite>/<method>/seed-<k>``, or ``<suite>/<method>`` for a method without training."""
+    return f"{suite}/{method}" if seed is None else f"{suite}/{method}/seed-{seed}"
+
+
+def eval_units(params: Any) -> list[EvalUnit]:
+    """The units of a run, by suite, then method (report order), then training seed."""
+    units = []
+    evaluated = evaluable_methods(params)
+    for suite in params.suites:
+        for method in evaluated:
+            if CHECKPOINT_OF[method] is None:
+                units.append(EvalUnit(suite, method, None, None))
+                continue
+            for seed in params.train.seeds:
+                units.append(EvalUnit(suite, method, int(seed),
+                                      checkpoint_dir(method, suite, int(seed))))
+    return units
+
+
+@dataclass(frozen=True)
 class EvalJob:
     """One worker task. ``checkpoint``: absolute folder or None; ``reference_xy``: the
     average human demonstration of the task (for the inverse MHD) or None."""
@@ -75,6 +128,12 @@ class EvalJob:
     checkpoint: str | None
     reference_xy: tuple[tuple[float, float], ...] | None
     params: dict[str, Any] = field(repr=False, hash=False, compare=False, default_factory=dict)
+
+    @property
+    def unit(self) -> str:
+        """The key of the :class:`EvalUnit` this job belongs to."""
+        return unit_key(self.suite, self.method,
+                        None if CHECKPOINT_OF[self.method] is None else self.seed)
 
     @property
     def key(self) -> str:
@@ -94,29 +153,30 @@ def plan_jobs(
     with up to ``trials_per_job`` consecutive trial indices.
 
     ``resolve_checkpoint`` maps a relative checkpoint folder to an absolute one (a stage
-    passes ``ctx.input_path``). The planner runs once, under the first training seed."""
+    passes ``ctx.input_path``). The planner runs once, its jobs carrying
+    :data:`UNTRAINED_SEED`. Jobs are ordered by suite, world (train, test), task, method and
+    seed; :meth:`EvalJob.unit` says which unit each belongs to."""
     data = params.model_dump(mode="json")
     n = params.evaluate.trials_per_task
     chunks = [tuple(range(k, min(k + trials_per_job, n))) for k in range(0, n, trials_per_job)]
     jobs = []
+    units = eval_units(params)
     for suite, pair in params.suites.items():
+        of_suite = [unit for unit in units if unit.suite == suite]
         for role, world_name in (("train", pair.train_world), ("test", pair.test_world)):
             world = load_world(world_name)
             for task_id in sorted(world.tasks_of_kind("eval")):
                 ref = references.get((world_name, task_id))
                 ref_t = tuple(map(tuple, np.asarray(ref, float).tolist())) if ref is not None \
                     else None
-                for method in evaluable_methods(params):
-                    seeds = params.train.seeds[:1] if CHECKPOINT_OF[method] is None \
-                        else params.train.seeds
-                    for seed in seeds:
-                        rel = checkpoint_dir(method, suite, seed)
-                        ckpt = None if rel is None else str(resolve_checkpoint(rel))
-                        jobs += [EvalJob(
-                            suite=suite, world_role=role, world=world_name, task_id=task_id,
-                            method=method, seed=int(seed), trials=chunk, checkpoint=ckpt,
-                            reference_xy=ref_t, params=data,
-                        ) for chunk in chunks]
+                for unit in of_suite:
+                    ckpt = None if unit.checkpoint is None \
+                        else str(resolve_checkpoint(unit.checkpoint))
+                    jobs += [EvalJob(
+                        suite=suite, world_role=role, world=world_name, task_id=task_id,
+                        method=unit.method, seed=unit.job_seed, trials=chunk, checkpoint=ckpt,
+                        reference_xy=ref_t, params=data,
+                    ) for chunk in chunks]
     return jobs
 
 
