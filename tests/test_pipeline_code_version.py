@@ -187,14 +187,16 @@ def _package_imports(path: Path) -> set[str]:
     return {n for n in names if n.startswith("bcnav_pipeline")}
 
 
-def test_the_pipeline_sits_below_the_library_and_above_nothing_but_config():
+def test_the_pipeline_sits_below_the_library_and_above_nothing_but_config_and_portability():
     folder = package_dir()
     glue = {"project.py"}  # opens a project with the built-in stages (CLI side)
     for path in sorted(folder.rglob("*.py")):
         rel = path.relative_to(folder).as_posix()
         imports = _package_imports(path)
         if rel.startswith("pipeline/"):
-            outside = {n for n in imports if not n.startswith(("bcnav_pipeline.pipeline", "bcnav_pipeline.config"))}
+            # portability: a leaf module (no package imports) whose CPU record run.json holds
+            allowed = ("bcnav_pipeline.pipeline", "bcnav_pipeline.config", "bcnav_pipeline.portability")
+            outside = {n for n in imports if not n.startswith(allowed)}
             assert outside == set(), rel
         elif not rel.startswith(("stages/", "cli/")) and rel not in glue:
             assert not {n for n in imports if n.startswith("bcnav_pipeline.pipeline")}, rel

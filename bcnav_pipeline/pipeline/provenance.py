@@ -16,7 +16,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from bcnav_pipeline import portability
+from bcnav_pipeline.portability import describe as describe_platform
 
 TRACKED_PACKAGES = (
     "bcnav",
@@ -102,7 +102,7 @@ def run_record(
         "outputs": outputs,
         "code_version": fingerprint["code"],
         "package_versions": package_versions(),
-        "platform": portability.describe(),
+        "platform": describe_platform(),
         "started_at": started_at,
         "ended_at": now_utc(),
         "duration_s": round(duration_s, 3),
