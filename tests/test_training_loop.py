@@ -130,28 +130,3 @@ def test_empty_data_is_a_clear_error():
 
     with pytest.raises(TrainingDataError, match="no frames"):
         table_from_frames([])
-
-
-def test_lean_adam_step_matches_torch_adam():
-    from bcnav_pipeline.training.loop import FusedAdamStep
-
-    torch.manual_seed(0)
-    a = torch.nn.Linear(5, 3)
-    b = torch.nn.Linear(5, 3)
-    b.load_state_dict(a.state_dict())
-    opt_a = torch.optim.Adam(a.parameters(), lr=1e-2, fused=True)
-    opt_b = torch.optim.Adam(b.parameters(), lr=1e-2, fused=True)
-    lean = FusedAdamStep(opt_b)
-    assert lean.lean
-    for _ in range(3):
-        x = torch.randn(4, 5)
-        opt_a.zero_grad()
-        a(x).square().sum().backward()
-        opt_a.step()
-        lean.zero_grad()
-        b(x).square().sum().backward()
-        lean.step()
-    assert all(torch.equal(p, q) for p, q in zip(a.parameters(), b.parameters()))
-    sa, sb = opt_a.state_dict()["state"], opt_b.state_dict()["state"]
-    assert all(torch.equal(sa[k]["exp_avg_sq"], sb[k]["exp_avg_sq"]) for k in sa)
-    assert float(sb[0]["step"]) == 3.0

@@ -5,13 +5,13 @@ with a generator seeded from ``(seed, epoch)`` and dropout draws from the global
 the same way, so a run is deterministic on CPU and a resumed run (model + optimizer state
 restored, ``start_epoch`` set) reproduces the uninterrupted one exactly.
 
-Speed (see ``bcnav_pipeline/benchmarks/train.py``): where the policy has a hand-written step
+Speed (measured by ``bcnav bench train``): where the policy has a hand-written step
 (:mod:`bcnav_pipeline.policies.hand_step`: forward and backward without autograd, the same loss
-and gradients), each batch runs that instead of ``forward`` + ``backward``; the batches of an
-epoch are cut from one gathered copy of the shuffled tensors (no DataLoader, no per-sample
-Python), the optimizer is torch's fused CPU Adam, per-step losses and outputs stay tensors until
-the epoch ends (no ``.item()`` sync per step), and oneDNN is off for these tiny convolutions
-(its per-call setup costs more than the arithmetic).
+and gradients; only bc has one), each batch runs that instead of ``forward`` + ``backward``; the
+batches of an epoch are cut from one gathered copy of the shuffled tensors (no DataLoader, no
+per-sample Python), the optimizer is ``torch.optim.Adam(fused=True)``, per-step losses and
+outputs stay tensors until the epoch ends (no ``.item()`` sync per step), and oneDNN is off for
+these tiny convolutions (its per-call setup costs more than the arithmetic).
 """
 
 from __future__ import annotations
@@ -107,7 +107,7 @@ def epoch_seed(seed: int, epoch: int) -> int:
 
 
 def make_optimizer(policy: TrainablePolicy, learning_rate: float) -> torch.optim.Optimizer:
-    """Adam, fused on CPU where torch supports it (faster steps than the default)."""
+    """``torch.optim.Adam``, fused where torch supports it (faster steps than the default)."""
     params = [p for p in policy.parameters() if p.requires_grad]
     try:
         return torch.optim.Adam(params, lr=learning_rate, fused=True)
@@ -132,71 +132,6 @@ def epoch_batches(
     return batches, ys
 
 
-class FusedAdamStep:
-    """``optimizer.step()`` of a fused CPU Adam without its per-call Python bookkeeping.
-
-    Calls ``torch._fused_adam_`` on the optimizer's own state tensors (created as
-    ``torch.optim.Adam`` creates them), so ``optimizer.state_dict()`` stays valid for checkpoints
-    and resuming, and the update is the one ``Adam(fused=True).step()`` makes. Falls back to
-    ``optimizer.step()`` for any other optimizer or option.
-    """
-
-    def __init__(self, optimizer: torch.optim.Optimizer) -> None:
-        self.optimizer = optimizer
-        groups = optimizer.param_groups
-        group = groups[0]
-        self.lean = (
-            isinstance(optimizer, torch.optim.Adam)
-            and len(groups) == 1
-            and bool(group.get("fused"))
-            and not group["amsgrad"]
-            and not group["maximize"]
-            and not group.get("decoupled_weight_decay", False)
-            and not isinstance(group["lr"], torch.Tensor)
-            and hasattr(torch, "_fused_adam_")
-        )
-        self.params: list[torch.Tensor] = list(group["params"])
-        if not self.lean:
-            return
-        for param in self.params:
-            state = optimizer.state[param]
-            if not state:
-                state["step"] = torch.zeros((), dtype=torch.float32)
-                state["exp_avg"] = torch.zeros_like(param, memory_format=torch.preserve_format)
-                state["exp_avg_sq"] = torch.zeros_like(param, memory_format=torch.preserve_format)
-        self.steps = [optimizer.state[p]["step"] for p in self.params]
-        self.exp_avgs = [optimizer.state[p]["exp_avg"] for p in self.params]
-        self.exp_avg_sqs = [optimizer.state[p]["exp_avg_sq"] for p in self.params]
-        self.beta1, self.beta2 = (float(b) for b in group["betas"])
-        self.hyper = {k: group[k] for k in ("lr", "weight_decay", "eps")}
-
-    def zero_grad(self) -> None:
-        for param in self.params:
-            param.grad = None
-
-    def step(self) -> None:
-        if not self.lean:
-            self.optimizer.step()
-            return
-        grads = [p.grad for p in self.params]
-        torch._foreach_add_(self.steps, 1)
-        torch._fused_adam_(
-            self.params,
-            grads,
-            self.exp_avgs,
-            self.exp_avg_sqs,
-            [],
-            self.steps,
-            amsgrad=False,
-            beta1=self.beta1,
-            beta2=self.beta2,
-            maximize=False,
-            grad_scale=None,
-            found_inf=None,
-            **self.hyper,
-        )
-
-
 def hand_step_of(policy: TrainablePolicy, params: list[torch.Tensor]) -> HandStep | None:
     """The policy's autograd-free step if it sets the gradients of exactly ``params``."""
     factory = getattr(policy, "hand_step", None)
@@ -215,8 +150,8 @@ def _run_steps(
     """One optimizer step per batch; returns (per-step losses * batch size, all outputs)."""
     losses: list[torch.Tensor] = []
     outputs: list[torch.Tensor] = []
-    stepper = FusedAdamStep(optimizer)
-    hand_step = hand_step_of(policy, stepper.params) if use_hand_step else None
+    params = [p for group in optimizer.param_groups for p in group["params"]]
+    hand_step = hand_step_of(policy, params) if use_hand_step else None
     with torch.no_grad():
         sizes = torch.tensor([float(len(yb)) for _, yb in batches])
     for xb, yb in batches:
@@ -225,9 +160,9 @@ def _run_steps(
         else:
             output = policy(*xb)
             loss = policy.loss(output, yb)
-            stepper.zero_grad()
+            optimizer.zero_grad()
             loss.backward()
-        stepper.step()
+        optimizer.step()
         losses.append(loss.detach())
         outputs.append(output.detach())
     return torch.stack(losses) * sizes, torch.cat(outputs)
