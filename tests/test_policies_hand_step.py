@@ -1,53 +1,43 @@
-"""Hand-written training steps: the loss, output and gradients autograd gives, the same RNG draws."""
+"""The bc hand-written training step: the loss, output and gradients autograd gives (through the
+oracle in ``tests/oracles/bc_training_step.py``), the same RNG draws, and a ``fit`` that tracks
+autograd's."""
 
 from __future__ import annotations
 
 import pytest
 import torch
 
-from bcnav_pipeline.benchmarks.synthetic_data import control_episodes, decision_episodes
+from bcnav_pipeline.benchmarks.synthetic_data import decision_episodes
 from bcnav_pipeline.policies import compute_stats, default_config, make_policy
+from bcnav_pipeline.policies.bc import hand_step_bc
 from bcnav_pipeline.policies.bc.configuration_bc import BCConfig
 from bcnav_pipeline.policies.bc.modeling_bc import BCModel
-from bcnav_pipeline.policies.hand_step import conv1d_columns, conv1d_input_grad
-from bcnav_pipeline.policies.layers import FastDropout, dropout_scale
 from bcnav_pipeline.training import LoopSettings, table_from_frames
 from bcnav_pipeline.training.loop import fit
 from bcnav_pipeline.training.run_one import prepare_table
+from oracles.bc_training_step import autograd_step, with_hand_step_dropout
 
 B = 9
 
 
-def random_batch(method: str, batch: int = B, seed: int = 0) -> tuple[tuple[torch.Tensor, ...], torch.Tensor]:
-    """Model inputs and targets of ``method`` drawn at random (normal lidar/goal, 0/1 semantics)."""
+def random_batch(batch: int = B, seed: int = 0, stack: int = 2):
+    """bc inputs and targets drawn at random (normal lidar/goal, 0/1 semantics)."""
     g = torch.Generator().manual_seed(seed)
-    if method == "bc":
-        inputs = (
-            torch.randn(batch, 2, 72, generator=g),
-            (torch.rand(batch, 2, 72, generator=g) > 0.7).float(),
-            torch.rand(batch, 2, 20, generator=g),
-            torch.randn(batch, 2, generator=g),
-        )
-        return inputs, torch.randint(0, 9, (batch,), generator=g)
-    if method == "bojarski":
-        perception = torch.cat(
-            (torch.randn(batch, 2, 72, generator=g), (torch.rand(batch, 2, 72, generator=g) > 0.7).float()), 1
-        )
-        return (perception,), torch.rand(batch, 2, generator=g) * 2 - 1
-    return (torch.randn(batch, 38, generator=g),), torch.rand(batch, 2, generator=g) * 2 - 1
-
-
-def autograd_step(model, inputs, target):
-    output = model(*inputs)
-    loss = model.loss(output, target)
-    return loss.detach(), output.detach(), torch.autograd.grad(loss, list(model.parameters()))
+    inputs = (
+        torch.randn(batch, stack, 72, generator=g),
+        (torch.rand(batch, stack, 72, generator=g) > 0.7).float(),
+        torch.rand(batch, stack, 20, generator=g),
+        torch.randn(batch, stack, generator=g),
+    )
+    return inputs, torch.randint(0, 9, (batch,), generator=g)
 
 
 def assert_matches_autograd(model, inputs, target, seed=5):
     """The hand step's loss, output, gradients and RNG use equal autograd's (float32 rounding)."""
     model.train()
+    reference = with_hand_step_dropout(model)
     torch.manual_seed(seed)
-    loss, output, grads = autograd_step(model, inputs, target)
+    loss, output, grads = autograd_step(reference, inputs, target)
     rng_after = torch.get_rng_state()
     torch.manual_seed(seed)
     step = model.hand_step()
@@ -70,73 +60,59 @@ def assert_matches_autograd(model, inputs, target, seed=5):
 def test_bc_hand_step_matches_autograd(dropout, batch):
     torch.manual_seed(1)
     model = BCModel(BCConfig(dropout=dropout))
-    inputs, target = random_batch("bc", batch)
+    inputs, target = random_batch(batch)
     assert_matches_autograd(model, inputs, target)
 
 
 def test_bc_hand_step_covers_other_kernel_and_stack_sizes():
     torch.manual_seed(2)
     model = BCModel(BCConfig(kernel_size=3, stack_size=3, conv_units=8))
-    g = torch.Generator().manual_seed(3)
-    inputs = (
-        torch.randn(B, 3, 72, generator=g),
-        torch.rand(B, 3, 72, generator=g),
-        torch.rand(B, 3, 20, generator=g),
-        torch.randn(B, 3, generator=g),
-    )
-    assert_matches_autograd(model, inputs, torch.randint(0, 9, (B,), generator=g))
+    inputs, target = random_batch(seed=3, stack=3)
+    assert_matches_autograd(model, inputs, target)
 
 
-def test_bc_without_a_pool_of_two_trains_with_autograd():
+def test_bc_variants_the_hand_step_does_not_cover_train_with_autograd():
     assert BCModel(BCConfig(pool_size=3)).hand_step() is None
+    assert BCModel(BCConfig(joint_channels=True)).hand_step() is None
+    assert BCModel(BCConfig(hidden_units=16)).hand_step() is None
     assert BCModel(BCConfig()).hand_step() is not None
 
 
 @pytest.mark.parametrize("method", ["bojarski", "pfeiffer"])
-def test_baseline_hand_steps_match_autograd(method):
-    torch.manual_seed(4)
-    policy = make_policy(method, default_config(method), stats={})
-    inputs, target = random_batch(method)
-    assert_matches_autograd(policy.model, inputs, target)
+def test_baselines_train_with_autograd(method):
+    assert make_policy(method, default_config(method), stats={}).hand_step() is None
 
 
-def test_dropout_scale_is_fast_dropouts_multiplier():
-    x = torch.randn(9, 128, 36)
-    for p in (0.5, 0.2):
-        torch.manual_seed(7)
-        expected = FastDropout(p).train()(x)
-        torch.manual_seed(7)
-        assert torch.equal(x * dropout_scale(x.shape, p, x.dtype), expected)
-
-
-def test_conv1d_columns_and_their_adjoint():
-    x = torch.randn(3, 17, 4, requires_grad=True)
-    weight = torch.randn(5, 4, 3)
-    columns = conv1d_columns(x, 3, 2)
-    reference = torch.nn.functional.conv1d(x.transpose(1, 2), weight, stride=2)
-    torch.testing.assert_close((columns @ weight.flatten(1).t()).view(3, -1, 5).transpose(1, 2), reference)
-    grad_columns = torch.randn(columns.shape)
-    (expected,) = torch.autograd.grad(columns, x, grad_columns)
-    torch.testing.assert_close(conv1d_input_grad(grad_columns, 3, 17, 4, 3, 2), expected)
-
-
-def _training_data(method: str):
-    if method == "bc":
-        table = table_from_frames(decision_episodes(4, 12, seed=2))
-    else:
-        table = table_from_frames(control_episodes(3, 15, seed=2))
-    config = default_config(method)
-    table = prepare_table(method, config, table)
+@pytest.mark.parametrize("p", [0.5, 0.2])
+def test_dropout_multiplier_keeps_each_unit_with_probability_one_minus_p(p):
     torch.manual_seed(0)
-    policy = make_policy(method, config, compute_stats(method, config, table.columns))
+    out = hand_step_bc.dropout_multiplier((3, 100, 101), p)
+    assert set(out.unique().tolist()) == {0.0, 1.0 / (1.0 - p)}
+    assert abs(float((out == 0).float().mean()) - p) < 0.01
+    assert torch.equal(hand_step_bc.dropout_multiplier((4, 5), 0.0), torch.ones(4, 5))
+
+
+def test_dropout_multiplier_has_no_pattern_along_the_bits_of_a_word():
+    torch.manual_seed(0)
+    masks = torch.stack([hand_step_bc.dropout_multiplier((62 * 50,), 0.5) for _ in range(40)])
+    per_bit = (masks.view(40, 50, 62) > 0).float().mean(dim=(0, 1))
+    assert per_bit.min() > 0.4 and per_bit.max() < 0.6
+
+
+def _training_data():
+    table = table_from_frames(decision_episodes(4, 12, seed=2))
+    config = default_config("bc")
+    table = prepare_table("bc", config, table)
+    torch.manual_seed(0)
+    policy = make_policy("bc", config, compute_stats("bc", config, table.columns))
     return policy, policy.processor.inputs(table.columns), policy.processor.targets(table.columns)
 
 
-@pytest.mark.parametrize("method", ["bc", "bojarski", "pfeiffer"])
-def test_fit_with_hand_steps_tracks_fit_with_autograd(method):
+def test_fit_with_the_hand_step_tracks_fit_with_autograd():
     weights = []
     for hand in (True, False):
-        policy, inputs, targets = _training_data(method)
+        policy, inputs, targets = _training_data()
+        with_hand_step_dropout(policy.model)
         records = fit(policy, (inputs, targets), LoopSettings(epochs=2, seed=1), use_hand_step=hand)
         weights.append(({k: v.clone() for k, v in policy.model.state_dict().items()}, records))
     (hand_weights, hand_records), (auto_weights, auto_records) = weights

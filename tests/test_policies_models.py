@@ -10,7 +10,6 @@ from bcnav_pipeline.policies.bc.configuration_bc import BCConfig
 from bcnav_pipeline.policies.bc.modeling_bc import BCModel
 from bcnav_pipeline.policies.bojarski.configuration_bojarski import BojarskiConfig
 from bcnav_pipeline.policies.bojarski.modeling_bojarski import BojarskiModel
-from bcnav_pipeline.policies.layers import FastDropout, FastMaxPool1d
 from bcnav_pipeline.policies.pfeiffer.configuration_pfeiffer import PfeifferConfig
 from bcnav_pipeline.policies.pfeiffer.modeling_pfeiffer import PfeifferModel
 
@@ -124,28 +123,6 @@ def test_bojarski_layer_shapes_and_count():
 def test_registered_methods_build_with_defaults(method, count):
     policy = make_policy(method, default_config(method), stats={})
     assert n_params(policy.model) == count
-
-
-def test_fast_layers_match_torch():
-    x = torch.randn(4, 8, 12, requires_grad=True)
-    y = FastMaxPool1d(3)(x)
-    torch.testing.assert_close(y, torch.nn.functional.max_pool1d(x, 3))
-    y.sum().backward()
-    grad_fast = x.grad.clone()
-    x.grad = None
-    torch.nn.functional.max_pool1d(x, 3).sum().backward()
-    torch.testing.assert_close(grad_fast, x.grad)
-    torch.manual_seed(0)
-    for p in (0.5, 0.2):
-        drop = FastDropout(p)
-        out = drop(torch.ones(3, 100, 101))
-        assert set(out.unique().tolist()) == {0.0, 1.0 / (1.0 - p)}
-        assert abs(float((out == 0).float().mean()) - p) < 0.01
-        assert torch.equal(drop.eval()(x), x)
-    # p = 0.5 masks: no pattern along the bit positions of a word (each position ~ 1/2)
-    masks = torch.stack([FastDropout(0.5).train()(torch.ones(62 * 50)) for _ in range(40)])
-    per_bit = (masks.view(40, 50, 62) > 0).float().mean(dim=(0, 1))
-    assert per_bit.min() > 0.4 and per_bit.max() < 0.6
 
 
 def test_config_rejects_bad_values_and_unknown_keys():

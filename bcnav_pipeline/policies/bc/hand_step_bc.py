@@ -11,11 +11,19 @@ weight product. No gradient flows into the inputs.
 
 Layouts: patches ``(2, m * kernel, B * segments)`` per branch (row ``c * kernel + k``, columns
 ``(b, j, w)`` for segment ``2 w + j``), so the convolution output is
-``(2 * units, B, 2, windows)``; the dropout mask is indexed as ``FastDropout`` draws it, over
-``(B, 2 * units, windows)`` in C order, from the same random words.
+``(2 * units, B, 2, windows)``; the dropout multiplier (:func:`dropout_multiplier`) is indexed
+over ``(B, 2 * units, windows)`` in C order, as ``nn.Dropout`` would lay it over the pooled
+units.
 
-The compiled passes need numba (a project dependency); without it, or for a pool other than 2,
-``BCModel.hand_step()`` returns ``None`` and training uses autograd.
+Dropout draws its own mask, not ``nn.Dropout``'s: the same distribution (each unit kept with
+probability ``1 - p`` and scaled by ``1 / (1 - p)``) from the global torch RNG, but for the
+paper's ``p = 0.5`` taken from the bits of ``torch.randint`` words, which is far cheaper than
+``bernoulli_`` at this size (``bcnav bench train --part hand-step`` prints both). So a hand step
+and ``BCModel.forward`` in training mode draw different masks from the same seed; the tests
+compare the hand step with autograd through the model with the hand step's mask.
+
+For a pool other than 2, joint channels or a hidden layer, ``BCModel.hand_step()`` returns
+``None`` and training uses autograd.
 """
 
 from __future__ import annotations
@@ -27,13 +35,34 @@ import torch
 from numba import njit
 
 from bcnav_pipeline.policies.hand_step import set_grads
-from bcnav_pipeline.policies.layers import _BITS_PER_WORD, dropout_scale
 
 if TYPE_CHECKING:
     from bcnav_pipeline.policies.bc.modeling_bc import BCModel
 
 POOL = 2
 """The max-pool window the compiled passes handle (the paper's; others train with autograd)."""
+
+_BITS_PER_WORD = 62
+"""Fair random bits taken from one ``torch.randint(0, 2**62)`` word."""
+
+
+def dropout_multiplier(shape: tuple[int, ...], p: float) -> torch.Tensor:
+    """The hand step's dropout multiplier: ``0`` or ``1 / (1 - p)`` per element, float32.
+
+    Draws from the global torch RNG as :class:`BCHandStep` does (call it after the same
+    ``torch.manual_seed`` to get the mask a step used): for ``p = 0.5`` element ``k`` (C order)
+    is 2 x bit ``k % 62`` of word ``k // 62`` of one ``torch.randint(0, 2**62)`` draw; for any
+    other ``p`` in (0, 1), ``torch.rand(shape) >= p``; for ``p = 0`` ones (no draw).
+    """
+    if p == 0.0:
+        return torch.ones(shape)
+    if p != 0.5:
+        return (torch.rand(shape) >= p).to(torch.float32) * (1.0 / (1.0 - p))
+    numel = int(np.prod(shape))
+    words = torch.randint(0, 2**_BITS_PER_WORD, (-(-numel // _BITS_PER_WORD),))
+    multiplier = torch.empty(shape)
+    _unpack_dropout(words.numpy(), multiplier.numpy())
+    return multiplier
 
 
 @njit(cache=True, nogil=True)
@@ -66,8 +95,8 @@ def _patches(lidar: np.ndarray, semantic: np.ndarray, kernel: int, columns: np.n
 
 @njit(cache=True, nogil=True)
 def _unpack_dropout(words: np.ndarray, multiplier: np.ndarray) -> None:
-    """``FastDropout``'s p = 0.5 multiplier from its random words: 2 x bit ``k % 62`` of word
-    ``k // 62`` at flat index ``k`` of ``multiplier`` (a constant-count inner loop: vectorised)."""
+    """The p = 0.5 multiplier from random words: 2 x bit ``k % 62`` of word ``k // 62`` at flat
+    index ``k`` of ``multiplier`` (a constant-count inner loop: vectorised)."""
     flat = multiplier.reshape(-1)
     n = flat.size
     full = n // _BITS_PER_WORD
@@ -114,10 +143,11 @@ def _pool_relu_dropout(
 
     ``conv[c, b, j, w]`` is channel ``c`` at segment ``2 w + j`` before its bias. Writes
     ``features[b, c * windows + w]`` (the unit after ReLU and dropout, ``multiplier[b, c, w]``),
-    then ``tail (B, extra)`` (the goal features) after the ``C * windows`` units, and the unit's gradient factor (ReLU's 0/1 x the multiplier) into ``factor_first`` or
+    then ``tail (B, extra)`` (the goal features) after the ``C * windows`` units, and the
+    unit's gradient factor (ReLU's 0/1 x the multiplier) into ``factor_first`` or
     ``factor_second`` by where its maximum was (the first on ties), 0 into the other. Arithmetic
     on 0/1, not branches or selects of loads: the comparisons are coin flips, and the loop then
-    vectorises (~6x faster).
+    vectorises.
     """
     channels, batch, _, windows = conv.shape
     zero = np.float32(0.0)
@@ -241,16 +271,10 @@ class BCHandStep:
         return features, factors
 
     def _dropout_multiplier(self, shape: tuple[int, int, int]) -> torch.Tensor:
-        """What ``FastDropout`` would multiply the pooled units ``(B, C, windows)`` by (its draw)."""
-        if not self.model.training or self.dropout == 0.0:
+        """What dropout multiplies the pooled units ``(B, C, windows)`` by (ones in eval mode)."""
+        if not self.model.training:
             return torch.ones(shape)
-        if self.dropout != 0.5:
-            return dropout_scale(shape, self.dropout, torch.float32)
-        numel = shape[0] * shape[1] * shape[2]
-        words = torch.randint(0, 2**_BITS_PER_WORD, (-(-numel // _BITS_PER_WORD),))
-        multiplier = torch.empty(shape)
-        _unpack_dropout(words.numpy(), multiplier.numpy())
-        return multiplier
+        return dropout_multiplier(shape, self.dropout)
 
     def _conv_grads(
         self,
@@ -262,13 +286,15 @@ class BCHandStep:
         grad_conv = torch.empty(self.channels, len(grad_features), POOL, self.windows)
         grad_bias = torch.empty(self.channels)
         _unpool_grad(
-            grad_features.numpy(), factors[0].numpy(), factors[1].numpy(), grad_conv.numpy(), grad_bias.numpy()
+            grad_features.numpy(), factors[0].numpy(), factors[1].numpy(), grad_conv.numpy(),
+            grad_bias.numpy(),
         )
         grad_weight_t = torch.bmm(columns, grad_conv.view(2, self.channels // 2, -1).transpose(1, 2))
         return grad_weight_t.transpose(1, 2).reshape(self.model.conv.weight.shape), grad_bias
 
 
 def supports(model: BCModel) -> bool:
-    """Whether :class:`BCHandStep` covers ``model``: numba present, max-pool of 2, float32."""
+    """Whether :class:`BCHandStep` covers ``model``: max-pool of 2, separate branches, no hidden
+    layer, float32."""
     return (model.config.pool_size == POOL and not model.config.joint_channels
             and model.hidden is None and model.head.weight.dtype == torch.float32)

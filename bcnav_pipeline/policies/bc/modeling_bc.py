@@ -7,7 +7,6 @@ from torch import nn
 
 from bcnav_pipeline.policies.bc import eval_kernel_bc, hand_step_bc
 from bcnav_pipeline.policies.bc.configuration_bc import BCConfig
-from bcnav_pipeline.policies.layers import FastDropout, FastMaxPool1d
 from bcnav_pipeline.policies.processor_base import Processor
 
 
@@ -39,8 +38,8 @@ class BCModel(nn.Module):
             groups=1 if config.joint_channels else 2,
         )
         self.relu = nn.ReLU()
-        self.pool = FastMaxPool1d(config.pool_size)
-        self.dropout = FastDropout(config.dropout)
+        self.pool = nn.MaxPool1d(config.pool_size)
+        self.dropout = nn.Dropout(config.dropout)
         self.flatten = nn.Flatten()
         width = self.feature_size(config)
         self.hidden = nn.Linear(width, config.hidden_units) if config.hidden_units else None
@@ -75,13 +74,14 @@ class BCModel(nn.Module):
         return self.head(features)
 
     def hand_step(self) -> hand_step_bc.BCHandStep | None:
-        """This model's training step without autograd (same loss and gradients, several times
-        faster); ``None`` where it does not apply (see :func:`hand_step_bc.supports`)."""
+        """This model's training step without autograd (same loss and gradients, its own dropout
+        draw); ``None`` where it does not apply (see :func:`hand_step_bc.supports`)."""
         return hand_step_bc.BCHandStep(self) if hand_step_bc.supports(self) else None
 
     def eval_kernel(self, processor: Processor) -> eval_kernel_bc.BCEvalKernel | None:
         """This model's compiled eval-mode forward for one stacked state, the processor's
-        standardisation included (a snapshot of the weights); ``None`` without numba."""
+        standardisation included (a snapshot of the weights); ``None`` where it does not apply
+        (see :func:`eval_kernel_bc.supports`)."""
         return eval_kernel_bc.BCEvalKernel(self, processor) if eval_kernel_bc.supports(self) \
             else None
 

@@ -5,7 +5,6 @@ from __future__ import annotations
 import torch
 from torch import nn
 
-from bcnav_pipeline.policies.bojarski import hand_step_bojarski
 from bcnav_pipeline.policies.bojarski.configuration_bojarski import BojarskiConfig
 
 
@@ -31,10 +30,6 @@ class BojarskiModel(nn.Module):
 
     def forward(self, perception: torch.Tensor) -> torch.Tensor:
         return self.dense(self.convs(perception))
-
-    def hand_step(self) -> hand_step_bojarski.BojarskiHandStep | None:
-        """This model's training step without autograd (same loss and gradients, faster)."""
-        return hand_step_bojarski.BojarskiHandStep(self) if hand_step_bojarski.supports(self) else None
 
     @staticmethod
     def loss(output: torch.Tensor, target: torch.Tensor) -> torch.Tensor:

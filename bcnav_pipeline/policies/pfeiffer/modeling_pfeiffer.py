@@ -5,7 +5,6 @@ from __future__ import annotations
 import torch
 from torch import nn
 
-from bcnav_pipeline.policies.pfeiffer import hand_step_pfeiffer
 from bcnav_pipeline.policies.pfeiffer.configuration_pfeiffer import PfeifferConfig
 
 
@@ -25,10 +24,6 @@ class PfeifferModel(nn.Module):
 
     def forward(self, features: torch.Tensor) -> torch.Tensor:
         return self.net(features)
-
-    def hand_step(self) -> hand_step_pfeiffer.PfeifferHandStep | None:
-        """This model's training step without autograd (same loss and gradients, faster)."""
-        return hand_step_pfeiffer.PfeifferHandStep(self) if hand_step_pfeiffer.supports(self) else None
 
     @staticmethod
     def loss(output: torch.Tensor, target: torch.Tensor) -> torch.Tensor:
