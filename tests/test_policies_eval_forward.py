@@ -1,4 +1,4 @@
-"""Policy.eval_forward: the traced eval-mode forward equals the eager model bit for bit."""
+"""Policy.eval_forward: the model's eval-mode output, whatever the modules' modes, which it leaves alone."""
 
 from __future__ import annotations
 
@@ -10,7 +10,6 @@ from torch import nn
 
 from bcnav_pipeline.constants import OBS_LIDAR_STACK
 from bcnav_pipeline.policies import default_config, make_policy
-from bcnav_pipeline.policies.eval_graph import flat_eval_forward, same_outputs
 from bcnav_pipeline.policies.policy import Policy
 
 INPUT_SHAPES = {
@@ -32,7 +31,7 @@ def _eager_eval(policy: Policy, inputs: list[torch.Tensor]) -> torch.Tensor:
 
 
 @pytest.mark.parametrize("method", sorted(INPUT_SHAPES))
-def test_traced_forward_is_bit_identical_and_leaves_modes_alone(method):
+def test_eval_forward_is_the_eval_mode_model_and_leaves_modes_alone(method):
     torch.manual_seed(0)
     policy = make_policy(method, default_config(method), stats={})
     policy.train()  # bc has dropout: eval_forward must not apply it, nor switch modes
@@ -43,10 +42,9 @@ def test_traced_forward_is_bit_identical_and_leaves_modes_alone(method):
         expected = _eager_eval(policy, inputs)
         assert out.shape == expected.shape and torch.equal(out, expected)
     assert all(m.training for m in policy.modules())
-    assert policy.__dict__["_eval_forward"] != policy._eager_eval_forward  # the traced graph ran
 
 
-def test_traced_forward_sees_in_place_weight_updates():
+def test_eval_forward_sees_in_place_weight_updates():
     torch.manual_seed(0)
     policy = make_policy("pfeiffer", default_config("pfeiffer"), stats={})
     policy.eval()
@@ -60,7 +58,7 @@ def test_traced_forward_sees_in_place_weight_updates():
 
 
 class _Branchy(nn.Module):
-    """Data-dependent control flow (cannot be traced) and dropout (must be off)."""
+    """Data-dependent control flow and dropout (must be off)."""
 
     def __init__(self) -> None:
         super().__init__()
@@ -72,9 +70,7 @@ class _Branchy(nn.Module):
         return y if float(x.sum()) > 0 else -y
 
 
-def test_untraceable_model_falls_back_to_the_eager_model_in_eval_mode():
-    with pytest.raises(TypeError):  # float() of a traced value
-        flat_eval_forward(_Branchy())
+def test_any_model_runs_in_eval_mode():
     torch.manual_seed(0)
     model = _Branchy()
     policy = Policy("custom", default_config("pfeiffer"), model, processor=None)
@@ -87,24 +83,14 @@ def test_untraceable_model_falls_back_to_the_eager_model_in_eval_mode():
     assert all(m.training for m in policy.modules())  # the caller's modes restored
 
 
-def test_tracing_leaves_the_model_unchanged_and_the_policy_copyable():
+def test_a_policy_copy_gives_the_same_outputs():
     torch.manual_seed(0)
     policy = make_policy("bc", default_config("bc"), stats={})
-    attributes = set(vars(policy.model))
     policy.eval_forward(*_inputs("bc", 1, 0))
-    assert set(vars(policy.model)) == attributes
     clone = copy.deepcopy(policy)
     inputs = _inputs("bc", 2, 1)
     with torch.no_grad():
         assert torch.equal(clone.eval_forward(*inputs), policy.eval_forward(*inputs))
-
-
-def test_same_outputs_compares_values_exactly():
-    a = torch.tensor([1.0, float("nan")])
-    assert same_outputs(a, a.clone()) and same_outputs((a, a), (a, a.clone()))
-    assert not same_outputs(a, torch.tensor([1.0 + 1e-7, float("nan")]))
-    assert not same_outputs(a, a.double()) and not same_outputs(a, [a])
-    assert not same_outputs(torch.tensor([0.0]), torch.tensor([-0.0]))
 
 
 def test_processor_stats_tensors_follow_reassigned_stats():

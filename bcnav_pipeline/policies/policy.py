@@ -2,8 +2,7 @@
 
 from __future__ import annotations
 
-import logging
-from collections.abc import Callable, Iterator
+from collections.abc import Iterator
 from contextlib import contextmanager
 from typing import Any
 
@@ -14,8 +13,6 @@ from bcnav_pipeline.policies.config_base import PolicyConfig
 from bcnav_pipeline.policies.hand_step import HandStep
 from bcnav_pipeline.policies.processor_base import Columns, Processor, Stats
 from bcnav_pipeline.policies.registry import get_method
-
-log = logging.getLogger(__name__)
 
 
 class Policy(nn.Module):
@@ -63,44 +60,12 @@ class Policy(nn.Module):
         return self.processor.postprocess(self.eval_forward(*self.processor.inputs(columns)))
 
     def eval_forward(self, *inputs: torch.Tensor) -> torch.Tensor:
-        """``model(*inputs)`` as in eval mode (no dropout), leaving every module's mode as is.
-
-        Evaluation calls this once per control tick, so it avoids walking the module tree:
-        the first call builds the model's eval-mode forward as one inlined graph
-        (:mod:`bcnav_pipeline.policies.eval_graph`) and keeps it if its output on these inputs
-        is bit-identical to the eager model's; otherwise (or when the model cannot be traced)
-        the eager model runs, switched to eval mode only while any module is training.
-        """
-        forward = self.__dict__.get("_eval_forward")
-        if forward is None:
-            forward = self._build_eval_forward(inputs)
-            self.__dict__["_eval_forward"] = forward
-        return forward(*inputs)
-
-    def _build_eval_forward(self, inputs: tuple[torch.Tensor, ...]) -> Callable[..., torch.Tensor]:
-        from bcnav_pipeline.policies.eval_graph import flat_eval_forward, same_outputs
-
-        with _eval_mode(self):
-            try:
-                graph = flat_eval_forward(self.model)
-                if same_outputs(graph(*inputs), self.model(*inputs)):
-                    return graph
-                log.warning("%s: the traced eval forward differs from the model; using the "
-                            "model", self.method)
-            except Exception as exc:  # noqa: BLE001 - any tracing failure: keep the model
-                log.debug("%s: eval forward not traced (%s); using the model", self.method, exc)
-        return self._eager_eval_forward
-
-    def _eager_eval_forward(self, *inputs: torch.Tensor) -> torch.Tensor:
+        """``model(*inputs)`` as in eval mode (no dropout), leaving every module's mode as is:
+        the model runs as it is when no module is training, else in eval mode for this call."""
         if not any(m.training for m in self.modules()):
             return self.model(*inputs)
         with _eval_mode(self):
             return self.model(*inputs)
-
-    def __getstate__(self) -> dict[str, Any]:
-        state = self.__dict__.copy()
-        state.pop("_eval_forward", None)  # a closure over a traced graph: rebuilt on demand
-        return state
 
 
 @contextmanager

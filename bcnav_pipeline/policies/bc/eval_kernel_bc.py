@@ -1,9 +1,11 @@
 """The BC model's eval-mode forward for one stacked state, compiled (no torch per call).
 
-Evaluation asks the bc model for one waypoint class per decision. Through torch, that batch of
-one costs ~0.1 ms alone and ~0.3 ms inside a rollout (the dispatcher's code and the weights
-leave the caches between decisions); here it is one numba call on the state's numpy arrays,
-with the processor's standardisation folded in:
+Evaluation asks the bc model for one waypoint class per decision. Through torch, each batch of
+one pays the dispatcher's per-op overhead (and inside a rollout its code and the weights leave
+the caches between decisions); here it is one numba call on the state's numpy arrays, with the
+processor's standardisation folded in. This is the one inference path of bc in evaluation
+(:class:`bcnav_pipeline.evaluation.controllers.PolicyChooser`); the eager torch model, which
+training optimises, is its reference in the tests:
 
 * the lidar and distance stacks standardised in float32 as
   :func:`~bcnav_pipeline.policies.processor_base.standardise_with` computes them;
@@ -13,7 +15,7 @@ with the processor's standardisation folded in:
 * the dense head.
 
 The arithmetic is float32 like torch's, but summed in another order, so logits agree to
-float32 rounding (~1e-6 relative), not bit for bit; ``tests/test_policies_eval_kernel.py``
+float32 rounding, not bit for bit; ``tests/test_policies_eval_kernel.py``
 checks the logits and that the chosen class matches the torch model's on real and random
 states. The weights are copied when the kernel is built: a kernel does not see later training.
 """
@@ -105,8 +107,8 @@ def _push_and_choose(f_l: np.ndarray, f_c: np.ndarray, f_B: np.ndarray, f_D: np.
 
 
 def supports(model: BCModel) -> bool:
-    """True when numba is installed (the kernel is compiled; in plain Python it would be far
-    slower than torch)."""
+    """Whether :class:`BCEvalKernel` covers ``model``: separate branches, no hidden layer (other
+    variants are evaluated through the torch model)."""
     return not model.config.joint_channels and model.hidden is None
 
 
