@@ -1,16 +1,24 @@
-"""Training benchmark: samples/s at batch 9 (naive loop vs ours) and pretrain + finetune time.
+"""Training benchmark: samples/s at batch 9 (naive loop vs ours), ms per training step (hand
+step vs autograd) and pretrain + finetune time.
 
 Usage::
 
-    python -m bcnav_pipeline.benchmarks.train                  # both parts, paper settings
-    python -m bcnav_pipeline.benchmarks.train --part steps     # samples/s only (fast)
-    python -m bcnav_pipeline.benchmarks.train --part phases --suites urban --workers 1
+    bcnav bench train                       # parts steps and phases, paper settings
+    bcnav bench train --part steps          # samples/s only (fast)
+    bcnav bench train --part hand-step      # ms per step, hand step vs autograd (fast)
+    bcnav bench train --part phases --suites urban --workers 1
 
 Part ``steps`` trains each method for ``--step-samples`` samples with (a) a naive PyTorch loop
 (``DataLoader(TensorDataset)`` with shuffling, default ``Adam``, ``loss.item()`` and accuracy
 per step, oneDNN on), (b) :func:`bcnav_pipeline.training.loop.fit` with autograd and (c) ``fit``
-with the models' hand-written steps (:mod:`bcnav_pipeline.policies.hand_step`, the default);
-all on the same preprocessed tensors, one torch thread, medians of ``--repeats`` runs, CPU time.
+as the pipeline runs it (the model's hand-written step where it has one,
+:mod:`bcnav_pipeline.policies.hand_step`); all on the same preprocessed tensors, one torch
+thread, medians of ``--repeats`` runs, CPU time.
+Part ``hand-step`` times single training steps on the same batches: the hand step and autograd
+(``forward`` + ``loss.backward()``) each followed by ``Adam(fused=True).step()`` (the loop's
+optimizer), and plain torch (autograd with the default ``torch.optim.Adam``); plus one dropout
+mask of the bc step's shape drawn as the hand step draws it and as ``nn.functional.dropout``
+does.
 Part ``phases`` runs the real pretrain and finetune jobs
 (:func:`bcnav_pipeline.training.run_one.run_job` on a process pool, checkpoints and logs
 included, longest first as in the stage) on synthetic
@@ -21,6 +29,7 @@ one seed, per suite, and prints the wall time of each phase and when each job fi
 from __future__ import annotations
 
 import argparse
+import os
 import resource
 import statistics
 import tempfile
@@ -34,9 +43,10 @@ from bcnav_pipeline.benchmarks.synthetic_data import control_episodes, decision_
 from bcnav_pipeline.config import Params
 from bcnav_pipeline.parallel import run_jobs
 from bcnav_pipeline.policies import compute_stats, default_config, get_method, make_policy
+from bcnav_pipeline.policies.bc import hand_step_bc
 from bcnav_pipeline.training.data import FrameTable, table_from_frames
 from bcnav_pipeline.training.job_cost import estimated_seconds
-from bcnav_pipeline.training.loop import LoopSettings, fit
+from bcnav_pipeline.training.loop import LoopSettings, epoch_batches, fit
 from bcnav_pipeline.training.plan import TrainJob, phase_settings
 from bcnav_pipeline.training.run_one import prepare_table, run_job_on_table
 
@@ -99,7 +109,8 @@ def bench_steps(samples: int, batch_size: int, repeats: int) -> None:
     torch.set_num_threads(1)
     print(f"samples/s at batch {batch_size}, 1 thread, {samples} samples per method, CPU time, ")
     print(f"median of {repeats} (the three loops alternate, so load changes hit them alike)")
-    print(f"{'method':10s} {'naive':>9s} {'autograd':>9s} {'ours':>9s} {'ours/naive':>11s} {'ours/autograd':>14s}")
+    print(f"{'method':10s} {'naive':>9s} {'autograd':>9s} {'ours':>9s} {'ours/naive':>11s} "
+          f"{'ours/autograd':>14s}")
     for method in METHODS:
         fit_samples_per_s(method, min(samples, 450), batch_size)  # warm-up (numba cache, allocator)
         runs: dict[str, list[float]] = {"naive": [], "autograd": [], "ours": []}
@@ -109,8 +120,82 @@ def bench_steps(samples: int, batch_size: int, repeats: int) -> None:
             runs["ours"].append(fit_samples_per_s(method, samples, batch_size))
         naive, autograd, ours = (statistics.median(runs[k]) for k in ("naive", "autograd", "ours"))
         print(
-            f"{method:10s} {naive:9.0f} {autograd:9.0f} {ours:9.0f} {ours / naive:11.2f} {ours / autograd:14.2f}"
+            f"{method:10s} {naive:9.0f} {autograd:9.0f} {ours:9.0f} {ours / naive:11.2f} "
+            f"{ours / autograd:14.2f}"
         )
+
+
+def _step_ms(method: str, batches: list, kind: str) -> float:
+    """CPU ms per training step over ``batches``: ``kind`` is ``hand`` or ``autograd`` (each
+    with ``Adam(fused=True)``, as :func:`fit` makes it) or ``plain`` (autograd, default Adam)."""
+    policy, _, _ = _prepared(method, 90)
+    params = list(policy.parameters())
+    optimizer = torch.optim.Adam(params, lr=1e-3) if kind == "plain" else \
+        torch.optim.Adam(params, lr=1e-3, fused=True)
+    policy.train()
+    hand_step = policy.hand_step() if kind == "hand" else None
+    started = time.thread_time()
+    for xb, yb in batches:
+        if hand_step is not None:
+            hand_step(*xb, yb)
+        else:
+            loss = policy.loss(policy(*xb), yb)
+            optimizer.zero_grad()
+            loss.backward()
+        optimizer.step()
+    return (time.thread_time() - started) / len(batches) * 1e3
+
+
+def _mask_ms(shape: tuple[int, ...], p: float, draw: str, repeats: int = 200) -> float:
+    """CPU ms per dropout mask of ``shape``: the bc hand step's draw or torch's own."""
+    ones = torch.ones(shape)
+    started = time.thread_time()
+    for _ in range(repeats):
+        if draw == "hand":
+            hand_step_bc.dropout_multiplier(shape, p)
+        else:
+            torch.nn.functional.dropout(ones, p, training=True)
+    return (time.thread_time() - started) / repeats * 1e3
+
+
+def bench_hand_step(samples: int, batch_size: int, repeats: int) -> None:
+    """ms per step at ``batch_size``: hand step vs autograd vs plain torch, per method."""
+    torch.set_num_threads(1)
+    load = os.getloadavg()[0]
+    print(f"ms per training step at batch {batch_size}, 1 thread, CPU time, median of {repeats} runs "
+          f"of {samples // batch_size} steps (the loops alternate); load average {load:.2f} on "
+          f"{os.cpu_count()} CPUs")
+    print(f"{'method':10s} {'hand':>7s} {'autograd':>9s} {'plain':>7s} {'autograd/hand':>14s} "
+          f"{'plain/hand':>11s}")
+    onednn = torch.backends.mkldnn.enabled
+    torch.backends.mkldnn.enabled = False  # as fit runs
+    try:
+        for method in METHODS:
+            policy, inputs, targets = _prepared(method, samples)
+            batches, _ = epoch_batches(inputs, targets, batch_size, torch.Generator().manual_seed(0))
+            batches = [batch for batch in batches if len(batch[1]) == batch_size]
+            kinds = ("hand", "autograd", "plain") if policy.hand_step() is not None else ("autograd", "plain")
+            _step_ms(method, batches[:20], kinds[0])  # warm-up (numba cache, allocator)
+            runs: dict[str, list[float]] = {kind: [] for kind in kinds}
+            for _ in range(repeats):
+                for kind in kinds:
+                    torch.manual_seed(0)
+                    runs[kind].append(_step_ms(method, batches, kind))
+            ms = {kind: statistics.median(values) for kind, values in runs.items()}
+            if "hand" in ms:
+                print(f"{method:10s} {ms['hand']:7.3f} {ms['autograd']:9.3f} {ms['plain']:7.3f} "
+                      f"{ms['autograd'] / ms['hand']:14.2f} {ms['plain'] / ms['hand']:11.2f}")
+            else:
+                print(f"{method:10s} {'-':>7s} {ms['autograd']:9.3f} {ms['plain']:7.3f} "
+                      f"{'-':>14s} {'-':>11s}")
+    finally:
+        torch.backends.mkldnn.enabled = onednn
+    config = default_config("bc")
+    shape = (batch_size, 2 * config.conv_units, config.num_segments // config.pool_size)
+    hand = statistics.median(_mask_ms(shape, config.dropout, "hand") for _ in range(repeats))
+    torch_own = statistics.median(_mask_ms(shape, config.dropout, "torch") for _ in range(repeats))
+    print(f"bc dropout mask {shape}, p={config.dropout}: hand step's draw {hand:.3f} ms, "
+          f"nn.functional.dropout {torch_own:.3f} ms; load average now {os.getloadavg()[0]:.2f}")
 
 
 def _suite_tables(sizes: dict[str, int], seed: int) -> dict[str, FrameTable]:
@@ -201,7 +286,7 @@ def _run_in_memory(jobs, workers, done, tables) -> None:
 
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--part", choices=("steps", "phases", "all"), default="all")
+    parser.add_argument("--part", choices=("steps", "hand-step", "phases", "all"), default="all")
     parser.add_argument("--step-samples", type=int, default=1800)
     parser.add_argument("--repeats", type=int, default=3, help="runs per loop in part steps")
     parser.add_argument("--batch-size", type=int, default=9)
@@ -212,6 +297,8 @@ def main(argv: list[str] | None = None) -> None:
     args = parser.parse_args(argv)
     if args.part in ("steps", "all"):
         bench_steps(args.step_samples, args.batch_size, args.repeats)
+    if args.part == "hand-step":
+        bench_hand_step(args.step_samples, args.batch_size, args.repeats)
     if args.part in ("phases", "all"):
         params = Params()
         if args.pretrain_epochs:
