@@ -12,9 +12,10 @@ from bcnav_pipeline.policies import get_method
 from bcnav_pipeline.training.data import FrameTable
 from bcnav_pipeline.training.plan import TrainJob
 
-STEP_SECONDS = {"BCModel": 0.6e-3, "BojarskiModel": 1.4e-3, "PfeifferModel": 1.1e-3}
-"""Relative wall seconds of one batch-9 training step per model class (measured with
-``bcnav bench train --part phases``)."""
+STEP_SECONDS = {"BCModel": 0.7e-3, "BojarskiModel": 2.7e-3, "PfeifferModel": 1.5e-3}
+"""Relative CPU seconds of one batch-9 training step per model class, as the loop runs it (bc's
+hand step, the baselines through autograd); ``bcnav bench train --part hand-step`` measures
+them."""
 
 _DEFAULT_STEP_SECONDS = 1e-3
 
