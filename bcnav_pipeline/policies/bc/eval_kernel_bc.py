@@ -22,7 +22,7 @@ states. The weights are copied when the kernel is built: a kernel does not see l
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 from numba import njit
@@ -35,21 +35,42 @@ if TYPE_CHECKING:
     from bcnav_pipeline.policies.processor_base import Processor
 
 
+class BCWeights(NamedTuple):
+    """What the kernel computes with: a snapshot of the model's weights (float32) and the
+    processor's scalar standardisation."""
+
+    conv_weight: np.ndarray  # (2 units, m, kernel): lidar units, then semantic units
+    conv_bias: np.ndarray  # (2 units,)
+    head_weight: np.ndarray  # (classes, features)
+    head_bias: np.ndarray  # (classes,)
+    lidar_mean: np.float32
+    lidar_std: np.float32
+    distance_mean: np.float32
+    distance_std: np.float32
+    pool: int  # max-pool window and stride, in segments
+
+
+class Scratch(NamedTuple):
+    """Work arrays of one kernel (float32), reused by every call."""
+
+    padded: np.ndarray  # (2 m, segments + kernel - 1): both branches, circularly padded
+    conv: np.ndarray  # (segments,): one output channel before pooling
+    features: np.ndarray  # (features,): the dense layer's input
+
+
 @njit(cache=True, nogil=True)
 def _logits(lidar: np.ndarray, semantic: np.ndarray, bearing: np.ndarray, distance: np.ndarray,
-            scalars: np.ndarray, conv_w: np.ndarray, conv_b: np.ndarray, head_w: np.ndarray,
-            head_b: np.ndarray, pool: int, padded: np.ndarray, conv: np.ndarray,
-            features: np.ndarray) -> np.ndarray:
-    """Logits ``(classes,)`` float32; ``scalars = [lidar mean, lidar std, distance mean,
-    distance std]`` (float32); ``padded (2 m, n + k - 1)``, ``conv (n,)`` and ``features``
-    are scratch."""
+            weights: BCWeights, scratch: Scratch) -> np.ndarray:
+    """Logits ``(classes,)`` float32 of one stacked state ``(m, segments)``, ``(m, segments)``,
+    ``(m, bins)``, ``(m,)``."""
+    padded, conv, features = scratch.padded, scratch.conv, scratch.features
+    conv_w = weights.conv_weight
     m, n = lidar.shape
     k = conv_w.shape[2]
     pad = k // 2
-    lidar_mean, lidar_std, dist_mean, dist_std = scalars[0], scalars[1], scalars[2], scalars[3]
     for c in range(m):
         for p in range(n):
-            padded[c, pad + p] = (lidar[c, p] - lidar_mean) / lidar_std
+            padded[c, pad + p] = (lidar[c, p] - weights.lidar_mean) / weights.lidar_std
             padded[m + c, pad + p] = semantic[c, p]
     for row in range(2 * m):
         for j in range(pad):
@@ -57,11 +78,12 @@ def _logits(lidar: np.ndarray, semantic: np.ndarray, bearing: np.ndarray, distan
             padded[row, n + pad + j] = padded[row, pad + j]
     channels = conv_w.shape[0]
     units = channels // 2
+    pool = weights.pool
     windows = n // pool
     for o in range(channels):
         group = o // units
         for p in range(n):
-            conv[p] = conv_b[o]
+            conv[p] = weights.conv_bias[o]
         for c in range(m):
             source = padded[group * m + c]
             for j in range(k):
@@ -79,31 +101,30 @@ def _logits(lidar: np.ndarray, semantic: np.ndarray, bearing: np.ndarray, distan
             features[at] = bearing[c, b]
             at += 1
     for c in range(m):
-        features[at] = (distance[c] - dist_mean) / dist_std
+        features[at] = (distance[c] - weights.distance_mean) / weights.distance_std
         at += 1
-    return np.dot(head_w, features) + head_b
+    return np.dot(weights.head_weight, features) + weights.head_bias
 
 
 @njit(cache=True, nogil=True)
-def _push_and_choose(f_l: np.ndarray, f_c: np.ndarray, f_B: np.ndarray, f_D: np.ndarray,
-                     lidar: np.ndarray, semantic: np.ndarray, bearing_bin: int,
-                     distance_m: float, scalars: np.ndarray, conv_w: np.ndarray,
-                     conv_b: np.ndarray, head_w: np.ndarray, head_b: np.ndarray, pool: int,
-                     padded: np.ndarray, conv: np.ndarray, features: np.ndarray) -> int:
-    """:meth:`StateStack.push` of one state on the stack buffers ``f_*`` (in place, the same
-    float32 values), then the index of the largest of :func:`_logits` (``np.argmax``'s)."""
-    for i in range(f_l.shape[0] - 1, 0, -1):
-        f_l[i] = f_l[i - 1]
-        f_c[i] = f_c[i - 1]
-        f_B[i] = f_B[i - 1]
-        f_D[i] = f_D[i - 1]
-    f_l[0] = lidar
-    f_c[0] = semantic
-    f_B[0] = 0.0
-    f_B[0, bearing_bin] = 1.0
-    f_D[0] = distance_m
-    return int(np.argmax(_logits(f_l, f_c, f_B, f_D, scalars, conv_w, conv_b, head_w, head_b,
-                                 pool, padded, conv, features)))
+def _push_and_choose(stack_lidar: np.ndarray, stack_semantic: np.ndarray,
+                     stack_bearing: np.ndarray, stack_distance: np.ndarray, lidar: np.ndarray,
+                     semantic: np.ndarray, bearing_index: int, distance_m: float,
+                     weights: BCWeights, scratch: Scratch) -> int:
+    """:meth:`StateStack.push` of one state on the stack buffers (in place, the same float32
+    values), then the index of the largest of :func:`_logits` (``np.argmax``'s)."""
+    for i in range(stack_lidar.shape[0] - 1, 0, -1):
+        stack_lidar[i] = stack_lidar[i - 1]
+        stack_semantic[i] = stack_semantic[i - 1]
+        stack_bearing[i] = stack_bearing[i - 1]
+        stack_distance[i] = stack_distance[i - 1]
+    stack_lidar[0] = lidar
+    stack_semantic[0] = semantic
+    stack_bearing[0] = 0.0
+    stack_bearing[0, bearing_index] = 1.0
+    stack_distance[0] = distance_m
+    return int(np.argmax(_logits(stack_lidar, stack_semantic, stack_bearing, stack_distance,
+                                 weights, scratch)))
 
 
 def supports(model: BCModel) -> bool:
@@ -118,33 +139,37 @@ class BCEvalKernel:
     def __init__(self, model: BCModel, processor: Processor) -> None:
         import torch
 
-        with torch.no_grad():
-            self._conv_w = model.conv.weight.detach().to(torch.float32).numpy().copy()
-            self._conv_b = model.conv.bias.detach().to(torch.float32).numpy().copy()
-            self._head_w = model.head.weight.detach().to(torch.float32).numpy().copy()
-            self._head_b = model.head.bias.detach().to(torch.float32).numpy().copy()
-        self._scalars = np.array([_scalar(processor.stats, OBS_LIDAR_STACK, "mean"),
-                                  _scalar(processor.stats, OBS_LIDAR_STACK, "std"),
-                                  _scalar(processor.stats, OBS_DISTANCE_STACK, "mean"),
-                                  _scalar(processor.stats, OBS_DISTANCE_STACK, "std")],
-                                 dtype=np.float32)
+        def snapshot(tensor: torch.Tensor) -> np.ndarray:
+            return tensor.detach().to(torch.float32).numpy().copy()
+
         config = model.config
-        self._pool = int(config.pool_size)
+        stats = processor.stats
+        with torch.no_grad():
+            self._weights = BCWeights(
+                conv_weight=snapshot(model.conv.weight),
+                conv_bias=snapshot(model.conv.bias),
+                head_weight=snapshot(model.head.weight),
+                head_bias=snapshot(model.head.bias),
+                lidar_mean=np.float32(_scalar(stats, OBS_LIDAR_STACK, "mean")),
+                lidar_std=np.float32(_scalar(stats, OBS_LIDAR_STACK, "std")),
+                distance_mean=np.float32(_scalar(stats, OBS_DISTANCE_STACK, "mean")),
+                distance_std=np.float32(_scalar(stats, OBS_DISTANCE_STACK, "std")),
+                pool=int(config.pool_size),
+            )
         self._shape = (config.stack_size, config.num_segments)
-        self._padded = np.zeros((2 * config.stack_size,
-                                 config.num_segments + config.kernel_size - 1), np.float32)
-        self._conv = np.zeros(config.num_segments, np.float32)
-        self._features = np.zeros(model.head.in_features, np.float32)
+        self._scratch = Scratch(
+            padded=np.zeros((2 * config.stack_size, config.num_segments + config.kernel_size - 1),
+                            np.float32),
+            conv=np.zeros(config.num_segments, np.float32),
+            features=np.zeros(model.head.in_features, np.float32),
+        )
 
     def logits(self, f_l: np.ndarray, f_c: np.ndarray, f_B: np.ndarray, f_D: np.ndarray
                ) -> np.ndarray:
         if f_l.shape != self._shape or f_c.shape != self._shape:
             raise ValueError(f"expected lidar and semantic stacks of shape {self._shape}, got "
                              f"{f_l.shape} and {f_c.shape}")
-        return _logits(_f32(f_l), _f32(f_c), _f32(f_B), _f32(f_D), self._scalars, self._conv_w,
-                       self._conv_b, self._head_w, self._head_b, self._pool, self._padded,
-                       self._conv, self._features)
-
+        return _logits(_f32(f_l), _f32(f_c), _f32(f_B), _f32(f_D), self._weights, self._scratch)
 
     def push_and_choose(self, stack: StateStack, lidar_m: np.ndarray, semantic: np.ndarray,
                         bearing_rad: float, distance_m: float) -> int:
@@ -160,9 +185,8 @@ class BCEvalKernel:
                              f"{np.shape(semantic)}")
         return _push_and_choose(
             buffers.f_l, buffers.f_c, buffers.f_B, buffers.f_D, _f32(lidar_m), _f32(semantic),
-            bearing_bin(bearing_rad, stack.bearing_bins), float(distance_m), self._scalars,
-            self._conv_w, self._conv_b, self._head_w, self._head_b, self._pool, self._padded,
-            self._conv, self._features)
+            bearing_bin(bearing_rad, stack.bearing_bins), float(distance_m), self._weights,
+            self._scratch)
 
 
 def _f32(x: np.ndarray) -> np.ndarray:
