@@ -130,3 +130,17 @@ def test_empty_data_is_a_clear_error():
 
     with pytest.raises(TrainingDataError, match="no frames"):
         table_from_frames([])
+
+
+def test_the_package_uses_no_private_torch_api():
+    import re
+    from pathlib import Path
+
+    import bcnav_pipeline
+
+    private = re.compile(r"\btorch\.(_[a-z]\w*|ops\.)")
+    root = Path(bcnav_pipeline.__file__).parent
+    hits = [f"{path.relative_to(root)}:{number}"
+            for path in sorted(root.rglob("*.py"))
+            for number, line in enumerate(path.read_text().splitlines(), 1) if private.search(line)]
+    assert hits == []
