@@ -1,6 +1,7 @@
-"""The paper-scale run (deselected by default; `pytest -m paper_scale`, about 8-10 minutes on
-2 cores): `bcnav stage run all` on the default params in a fresh project, ending with the report,
-and the method's headline numbers in the range the paper reports."""
+"""The paper-scale run (deselected by default; `pytest -m paper_scale`; the README gives its
+measured time): `bcnav stage run all` on the default params (three training seeds) in a fresh
+project, ending with the report; every world has 50 trials per task per seed of each trained
+method and one set of planner trials, and the paper's floor on success holds."""
 
 from __future__ import annotations
 
@@ -29,9 +30,12 @@ def test_default_params_run_ends_with_the_report(tmp_path):
                          capture_output=True, text=True, timeout=3 * 3600)
     assert out.returncode == 0, out.stderr[-3000:]
     assert f"Report: {root / 'reports' / 'index.html'}" in out.stdout
-    metrics = json.loads((root / "reports" / "metrics.json").read_text())
-    for suite, worlds in metrics.items():
+    rows = json.loads((root / "reports" / "metrics.json").read_text())["rows"]
+    assert set(rows) == {"simple", "urban"}
+    for suite, worlds in rows.items():
         for world, methods in worlds.items():
-            assert methods["bc"]["n_trials"] == 150, (suite, world)
-            assert methods["bc"]["success_rate"] >= 0.8, (suite, world, methods["bc"]["success_rate"])
-            assert methods["planner"]["success_rate"] >= 0.95, (suite, world)
+            bc, planner = methods["bc"], methods["planner"]
+            assert (bc["n_seeds"], bc["n_trials"]) == (3, 3 * 3 * 50), (suite, world)
+            assert planner["n_trials"] == 3 * 50, (suite, world)  # no training: run once
+            assert bc["success_seed_mean"] >= 0.8, (suite, world, bc["success_seed_mean"])
+            assert planner["success_rate"] >= 0.95, (suite, world)
