@@ -15,7 +15,7 @@ from bcnav_pipeline.pipeline.dvc import check_dvc_yaml, render_dvc_yaml
 from bcnav_pipeline.project import open_project
 from conftest import fake_registry
 
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[2]
 
 
 def test_generated_dvc_yaml_matches_registry(fake_project):

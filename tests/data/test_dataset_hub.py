@@ -20,7 +20,7 @@ from fakehub import FakeHub
 
 from bcnav_pipeline.data import dataset_content_hash
 
-REPO_ROOT = Path(__file__).resolve().parents[1]
+REPO_ROOT = Path(__file__).resolve().parents[2]
 TOKEN = "hf_loopback_test_token"
 GIT_SHA = "feedbeef" * 5
 
