@@ -88,8 +88,8 @@ ingest:
     speed_spread_mps: 0.1
     speed_jitter_mps: 0.08
     heading_jitter_rad: 0.05
-    lateral_bias_m: 0.2
-    lateral_wander_m: 0.3
+    lateral_bias_m: 0.3
+    lateral_wander_m: 0.6
     wander_correlation_s: 8.0
     reaction_lag_s: 0.3
     reaction_lag_spread_s: 0.3

@@ -227,10 +227,10 @@ class ScriptedHumanParams(_Section):
         0.05, ge=0, description="Within-demo heading noise std, AR(1) [rad]."
     )
     lateral_bias_m: float = Field(
-        0.2, ge=0, description="Std of each demo's own sideways offset from the route [m]."
+        0.3, ge=0, description="Std of each demo's own sideways offset from the route [m]."
     )
     lateral_wander_m: float = Field(
-        0.3, ge=0, description="Std of the operator's sideways wander of the aim point [m]."
+        0.6, ge=0, description="Std of the operator's sideways wander of the aim point [m]."
     )
     wander_correlation_s: float = Field(
         8.0, gt=0, description="Correlation time of the sideways wander [s]."

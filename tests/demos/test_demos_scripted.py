@@ -139,7 +139,8 @@ def _path(out) -> np.ndarray:
 
 
 def test_a_target_gets_the_berth_an_identical_unlabelled_box_does_not():
-    params = ScriptedHumanParams()
+    # no sideways wander or offset: whatever separates the two passes is the label's rule
+    params = ScriptedHumanParams(lateral_wander_m=0.0, lateral_bias_m=0.0)
     route = np.linspace([1.0, 1.0], [12.0, 1.0], 120)
     target, plain = _box("crate"), _box("barrel")
     berths, ordinary = [], []
