@@ -5,7 +5,16 @@ stages:
     deps:
     - bcnav_pipeline/__init__.py
     - bcnav_pipeline/actions.py
-    - bcnav_pipeline/config.py
+    - bcnav_pipeline/config/__init__.py
+    - bcnav_pipeline/config/base.py
+    - bcnav_pipeline/config/data_stages.py
+    - bcnav_pipeline/config/dotted.py
+    - bcnav_pipeline/config/evaluation.py
+    - bcnav_pipeline/config/loading.py
+    - bcnav_pipeline/config/nav.py
+    - bcnav_pipeline/config/params.py
+    - bcnav_pipeline/config/training.py
+    - bcnav_pipeline/config/world_sim.py
     - bcnav_pipeline/constants.py
     - bcnav_pipeline/data/__init__.py
     - bcnav_pipeline/data/episode.py
@@ -77,7 +86,16 @@ stages:
     deps:
     - bcnav_pipeline/__init__.py
     - bcnav_pipeline/actions.py
-    - bcnav_pipeline/config.py
+    - bcnav_pipeline/config/__init__.py
+    - bcnav_pipeline/config/base.py
+    - bcnav_pipeline/config/data_stages.py
+    - bcnav_pipeline/config/dotted.py
+    - bcnav_pipeline/config/evaluation.py
+    - bcnav_pipeline/config/loading.py
+    - bcnav_pipeline/config/nav.py
+    - bcnav_pipeline/config/params.py
+    - bcnav_pipeline/config/training.py
+    - bcnav_pipeline/config/world_sim.py
     - bcnav_pipeline/constants.py
     - bcnav_pipeline/data/__init__.py
     - bcnav_pipeline/data/episode.py
@@ -166,7 +184,16 @@ stages:
     - datasets/urban/human_raw
     - bcnav_pipeline/__init__.py
     - bcnav_pipeline/actions.py
-    - bcnav_pipeline/config.py
+    - bcnav_pipeline/config/__init__.py
+    - bcnav_pipeline/config/base.py
+    - bcnav_pipeline/config/data_stages.py
+    - bcnav_pipeline/config/dotted.py
+    - bcnav_pipeline/config/evaluation.py
+    - bcnav_pipeline/config/loading.py
+    - bcnav_pipeline/config/nav.py
+    - bcnav_pipeline/config/params.py
+    - bcnav_pipeline/config/training.py
+    - bcnav_pipeline/config/world_sim.py
     - bcnav_pipeline/constants.py
     - bcnav_pipeline/data/__init__.py
     - bcnav_pipeline/data/episode.py
@@ -216,7 +243,16 @@ stages:
     - datasets/urban/human_segments
     - bcnav_pipeline/__init__.py
     - bcnav_pipeline/actions.py
-    - bcnav_pipeline/config.py
+    - bcnav_pipeline/config/__init__.py
+    - bcnav_pipeline/config/base.py
+    - bcnav_pipeline/config/data_stages.py
+    - bcnav_pipeline/config/dotted.py
+    - bcnav_pipeline/config/evaluation.py
+    - bcnav_pipeline/config/loading.py
+    - bcnav_pipeline/config/nav.py
+    - bcnav_pipeline/config/params.py
+    - bcnav_pipeline/config/training.py
+    - bcnav_pipeline/config/world_sim.py
     - bcnav_pipeline/constants.py
     - bcnav_pipeline/data/__init__.py
     - bcnav_pipeline/data/episode.py
@@ -267,7 +303,16 @@ stages:
     - datasets/urban/planner_train
     - datasets/urban/planner_raw
     - bcnav_pipeline/__init__.py
-    - bcnav_pipeline/config.py
+    - bcnav_pipeline/config/__init__.py
+    - bcnav_pipeline/config/base.py
+    - bcnav_pipeline/config/data_stages.py
+    - bcnav_pipeline/config/dotted.py
+    - bcnav_pipeline/config/evaluation.py
+    - bcnav_pipeline/config/loading.py
+    - bcnav_pipeline/config/nav.py
+    - bcnav_pipeline/config/params.py
+    - bcnav_pipeline/config/training.py
+    - bcnav_pipeline/config/world_sim.py
     - bcnav_pipeline/constants.py
     - bcnav_pipeline/data/__init__.py
     - bcnav_pipeline/data/episode.py
@@ -370,7 +415,16 @@ stages:
     - stages/pretrain/urban
     - datasets/urban/human_raw
     - bcnav_pipeline/__init__.py
-    - bcnav_pipeline/config.py
+    - bcnav_pipeline/config/__init__.py
+    - bcnav_pipeline/config/base.py
+    - bcnav_pipeline/config/data_stages.py
+    - bcnav_pipeline/config/dotted.py
+    - bcnav_pipeline/config/evaluation.py
+    - bcnav_pipeline/config/loading.py
+    - bcnav_pipeline/config/nav.py
+    - bcnav_pipeline/config/params.py
+    - bcnav_pipeline/config/training.py
+    - bcnav_pipeline/config/world_sim.py
     - bcnav_pipeline/constants.py
     - bcnav_pipeline/data/__init__.py
     - bcnav_pipeline/data/episode.py
@@ -474,7 +528,16 @@ stages:
     - stages/pretrain/urban
     - bcnav_pipeline/__init__.py
     - bcnav_pipeline/actions.py
-    - bcnav_pipeline/config.py
+    - bcnav_pipeline/config/__init__.py
+    - bcnav_pipeline/config/base.py
+    - bcnav_pipeline/config/data_stages.py
+    - bcnav_pipeline/config/dotted.py
+    - bcnav_pipeline/config/evaluation.py
+    - bcnav_pipeline/config/loading.py
+    - bcnav_pipeline/config/nav.py
+    - bcnav_pipeline/config/params.py
+    - bcnav_pipeline/config/training.py
+    - bcnav_pipeline/config/world_sim.py
     - bcnav_pipeline/constants.py
     - bcnav_pipeline/data/__init__.py
     - bcnav_pipeline/data/episode.py
@@ -606,7 +669,16 @@ stages:
     - stages/evaluate/urban/trials.parquet
     - datasets/urban/human_eval_raw
     - bcnav_pipeline/__init__.py
-    - bcnav_pipeline/config.py
+    - bcnav_pipeline/config/__init__.py
+    - bcnav_pipeline/config/base.py
+    - bcnav_pipeline/config/data_stages.py
+    - bcnav_pipeline/config/dotted.py
+    - bcnav_pipeline/config/evaluation.py
+    - bcnav_pipeline/config/loading.py
+    - bcnav_pipeline/config/nav.py
+    - bcnav_pipeline/config/params.py
+    - bcnav_pipeline/config/training.py
+    - bcnav_pipeline/config/world_sim.py
     - bcnav_pipeline/constants.py
     - bcnav_pipeline/data/__init__.py
     - bcnav_pipeline/data/episode.py

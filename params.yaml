@@ -1,4 +1,4 @@
-# Every parameter of the pipeline, with the schema's defaults (bcnav_pipeline/config.py documents
+# Every parameter of the pipeline, with the schema's defaults (bcnav_pipeline/config/ documents
 # each one and its unit). Layer a profile over it with --params, e.g. params/smoke.yaml.
 suites:
   simple:
