@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import os
+import shutil
 
 import pytest
 
@@ -153,3 +154,89 @@ def test_params_slice_refuses_keys_outside_the_stage_slice(root):
     stage = Stage(name="squares", run=wrong, params=("generate.seed",), outputs=SQUARES.outputs)
     with pytest.raises(StageError, match="not in its params slice"):
         run_stage(project(root, stage=stage), "squares")
+
+
+# -- a parent project (the data-efficiency study's sub-projects) ------------------------------
+
+PLAIN_DIR = "stages/plain/out"
+
+
+def run_plain(ctx) -> None:
+    """One output, no units: generate.seed."""
+    COMPUTED.append(-1)
+    out = ctx.output_path(PLAIN_DIR)
+    out.mkdir()
+    (out / "value.json").write_text(json.dumps(ctx.params.generate.seed))
+
+
+PLAIN = Stage(name="plain", run=run_plain, params=("generate.seed",), outputs=lambda p: [PLAIN_DIR])
+
+
+def test_a_stage_with_the_parents_fingerprint_takes_its_outputs_over(root, tmp_path):
+    parent = project(root, stage=PLAIN)
+    run_stage(parent, "plain")
+    child_root = tmp_path / "child"
+    child_root.mkdir()
+    (child_root / "params.yaml").write_text((root / "params.yaml").read_text())
+    COMPUTED.clear()
+    result = run_stage(project(child_root, stage=PLAIN), "plain", parent=parent)
+    assert result.status == "carried" and COMPUTED == []
+    assert (child_root / PLAIN_DIR / "value.json").stat().st_ino == (root / PLAIN_DIR / "value.json").stat().st_ino
+    assert json.loads((child_root / "stages/plain/fingerprint.json").read_text()) == \
+        json.loads((root / "stages/plain/fingerprint.json").read_text())
+    assert json.loads((child_root / "stages/plain/run.json").read_text())["carried_from"] == str(root)
+    assert run_stage(project(child_root, stage=PLAIN), "plain", parent=parent).status == "skipped"
+    # another fingerprint: computed, not taken over
+    COMPUTED.clear()
+    result = run_stage(project(child_root, "generate.seed=5", stage=PLAIN), "plain", parent=parent)
+    assert result.status == "ran" and COMPUTED == [-1]
+    assert json.loads((child_root / PLAIN_DIR / "value.json").read_text()) == 5
+
+
+def test_a_stage_that_runs_reuses_the_parents_units(root, tmp_path):
+    parent = project(root, "generate.episodes_per_suite=2")
+    run_stage(parent, "squares")
+    child_root = tmp_path / "child"
+    child_root.mkdir()
+    (child_root / "params.yaml").write_text((root / "params.yaml").read_text())
+    COMPUTED.clear()
+    # one more unit than the parent: the stage's fingerprint differs, units 0 and 1 do not
+    result = run_stage(project(child_root, "generate.episodes_per_suite=3"), "squares", parent=parent)
+    assert result.status == "ran" and COMPUTED == [2]
+    assert values(child_root) == {"unit-0": 0, "unit-1": 1, "unit-2": 4}
+    assert (child_root / unit_dir(1) / "value.json").stat().st_ino == (root / unit_dir(1) / "value.json").stat().st_ino
+    # a parent unit changed on disk since its run is not reused
+    (root / unit_dir(0) / "value.json").unlink()
+    (root / unit_dir(0) / "value.json").write_text("99")
+    COMPUTED.clear()
+    shutil.rmtree(child_root / "stages")
+    run_stage(project(child_root, "generate.episodes_per_suite=3"), "squares", parent=parent)
+    assert COMPUTED == [0, 2]
+
+
+OPTIONAL = "extra/optional.json"
+
+
+def run_optional(ctx) -> None:
+    """Copies the optional input, if any."""
+    COMPUTED.append(0)
+    path = ctx.input_path(OPTIONAL)
+    ctx.output_path("stages/opt/out.json").write_text(path.read_text() if path.exists() else "null")
+
+
+OPT = Stage(name="opt", run=run_optional, outputs=lambda p: ["stages/opt/out.json"],
+            optional_inputs=lambda p: [OPTIONAL])
+
+
+def test_an_optional_input_is_fingerprinted_but_not_required(root):
+    from bcnav_pipeline.pipeline.dvc import dvc_stages
+
+    assert run_stage(project(root, stage=OPT), "opt").status == "ran"
+    assert (root / "stages/opt/out.json").read_text() == "null"
+    assert run_stage(project(root, stage=OPT), "opt").status == "skipped"
+    (root / "extra").mkdir()
+    (root / OPTIONAL).write_text("[1]")
+    assert run_stage(project(root, stage=OPT), "opt").status == "ran"
+    assert (root / "stages/opt/out.json").read_text() == "[1]"
+    assert "deps" not in dvc_stages(project(root, stage=OPT))["opt"] or \
+        OPTIONAL not in dvc_stages(project(root, stage=OPT))["opt"]["deps"]

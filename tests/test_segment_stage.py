@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import math
+import shutil
 from pathlib import Path
 
 import numpy as np
@@ -147,3 +148,25 @@ def test_planner_episode_without_decision_frames_fails_with_file(tmp_path):
                                               r"'decision_frames'"):
         run_stage(project, "segment")
     assert not (tmp_path / "datasets" / SUITE / "planner_segments").exists()
+
+
+def test_new_human_data_recompute_only_the_human_units(tmp_path):
+    """segment and augment: each (suite, kind) dataset is a unit; changed human recordings
+    leave the planner datasets carried over (same files), the human ones recomputed."""
+    project = build_raw_project(tmp_path)
+    run_stage(project, "segment")
+    run_stage(project, "augment")
+    data = tmp_path / "datasets" / SUITE
+    inodes = {name: {p.relative_to(data / name): p.stat().st_ino for p in (data / name).rglob("*") if p.is_file()}
+              for name in ("planner_segments", "planner_train", "human_train")}
+    shutil.rmtree(data / "human_raw")
+    write_dataset(data / "human_raw", "test/human_raw", 10, raw_features(),
+                  [_raw_episode(straight_poses(51), "scripted")])
+    for stage in ("segment", "augment"):
+        assert run_stage(project, stage).status == "ran"
+        units = json.loads((tmp_path / "stages" / stage / "run.json").read_text())["units"]
+        assert units == {"reused": [f"{SUITE}/planner"], "computed": [f"{SUITE}/human"]}
+    for name in ("planner_segments", "planner_train"):
+        assert {p.relative_to(data / name): p.stat().st_ino for p in (data / name).rglob("*")
+                if p.is_file()} == inodes[name]
+    assert len(read_episodes(data / "human_train")) == 1

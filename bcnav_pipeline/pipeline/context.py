@@ -49,7 +49,10 @@ class StageContext:
     """What a stage sees: params, where its inputs are, where to write its outputs.
 
     Built by the runner for one run of one stage; ``fingerprint`` is the stage's fingerprint for
-    this run and ``previous_units`` the units of the last successful run (see :meth:`reuse`).
+    this run and ``previous_units`` the units of the last successful run (see :meth:`reuse`);
+    ``parent`` is another project's root and the units of its last successful run of the same
+    stage, from which units that the last run here cannot give are carried (a study
+    sub-project reuses the main project's units).
     """
 
     def __init__(
@@ -60,6 +63,7 @@ class StageContext:
         progress: ProgressFactory = log_progress,
         fingerprint: Mapping[str, Any] | None = None,
         previous_units: Mapping[str, Any] | None = None,
+        parent: tuple[Path, Mapping[str, Any]] | None = None,
     ) -> None:
         self.project = project
         self.stage = stage
@@ -69,11 +73,12 @@ class StageContext:
         self.records: dict[str, Any] = {}
         self.seeds: dict[str, Any] = {}
         self._progress = progress
-        self._inputs = list(stage.inputs(project.params))
+        self._inputs = [*stage.inputs(project.params), *stage.optional_inputs(project.params)]
         self._outputs = list(stage.outputs(project.params))
         self._fingerprint = dict(fingerprint or {})
         self._input_hashes: dict[str, str | None] = dict(self._fingerprint.get("inputs") or {})
-        self.units = UnitLedger(stage.name, str(self._fingerprint.get("code", "")), previous_units or {})
+        self.units = UnitLedger(stage.name, str(self._fingerprint.get("code", "")), previous_units or {},
+                                parent=parent)
 
     @property
     def workers(self) -> int:

@@ -89,9 +89,10 @@ def stage_fingerprint(project: Project, stage: Stage) -> dict[str, Any]:
     """What the stage's outputs are a function of: params slice, input contents, code (with
     the hash of each code file, so that staleness can name the files that changed)."""
     files = code_file_hashes(stage)
+    paths = [*stage.inputs(project.params), *stage.optional_inputs(project.params)]
     return {
         "params": project.params.slice(stage.params),
-        "inputs": {p: hash_path(project.root / p) for p in stage.inputs(project.params)},
+        "inputs": {p: hash_path(project.root / p) for p in dict.fromkeys(paths)},
         "code": _code_version(stage.version, files),
         "code_files": files,
     }

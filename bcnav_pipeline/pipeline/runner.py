@@ -1,5 +1,10 @@
 """Running stages: one stage if it is stale, or every stale stage and all downstream of it.
 
+A run may name a *parent* project (the data-efficiency study runs one sub-project per demo
+count with the main project as parent): a stale stage whose fingerprint equals the one the
+parent's outputs were made with takes them over (hard links) instead of running, and a stage
+that does run carries over the parent's units whose digest it shares (:mod:`.units`).
+
 A stage writes into a temporary folder (``ctx.output_path``); only when it returns are its
 outputs renamed into place (:mod:`.outputs`), then its fingerprint and ``run.json`` written. A
 stage that raises or is killed leaves the previous outputs, fingerprint and ``run.json`` as
@@ -9,18 +14,21 @@ they were; a raised failure is recorded in ``stages/<stage>/failed.json`` (:mod:
 from __future__ import annotations
 
 import dataclasses
+import json
 import logging
 import shutil
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Collection
 
 from bcnav_pipeline.pipeline.context import ProgressFactory, StageContext, log_progress
 from bcnav_pipeline.pipeline.fingerprint import stage_fingerprint
 from bcnav_pipeline.pipeline.outputs import (
+    carry,
     discard,
     new_tmp_root,
     recover_interrupted,
     stage_lock,
+    staged_path,
     swap_into_place,
     write_json_atomic,
 )
@@ -35,7 +43,7 @@ log = logging.getLogger(__name__)
 @dataclasses.dataclass
 class RunResult:
     name: str
-    status: str  # "ran", "skipped", "failed"
+    status: str  # "ran", "skipped", "carried" (taken over from the parent project), "failed"
     reasons: list[str]
     duration_s: float = 0.0
     error: str | None = None
@@ -59,12 +67,15 @@ def run_stage(
     progress: ProgressFactory = log_progress,
     why: list[str] | None = None,
     reuse: bool = True,
+    parent: Project | None = None,
 ) -> RunResult:
     """Run one stage if it is stale (or ``force``); outputs land atomically.
 
     ``why`` adds reasons decided by the caller (e.g. an upstream stage reran). ``reuse=False``
     recomputes every unit of work instead of carrying unchanged ones over
-    (:meth:`StageContext.reuse`)."""
+    (:meth:`StageContext.reuse`). ``parent``: a project whose outputs of this stage are taken
+    over when they were made with the same fingerprint, and whose units are reused (module
+    docstring)."""
     stage = project.registry.get(name)
     with stage_lock(project, stage):
         recover_interrupted(project, stage)
@@ -76,10 +87,15 @@ def run_stage(
         if force and not reasons:
             reasons = ["forced"]
         _check_inputs_exist(project, name)
+        parent_stored = (parent.stored_fingerprint(name) or {}) if parent is not None and reuse else {}
+        if parent is not None and _same_fingerprint(parent_stored, fingerprint) \
+                and all((parent.root / p).exists() for p in stage.outputs(project.params)):
+            return _take_over(project, parent, stage, parent_stored, reasons)
         stored = project.stored_fingerprint(name) or {}
         previous_units = (stored.get("units") or {}) if reuse else {}
         tmp_root = new_tmp_root(project, stage)
-        ctx = StageContext(project, stage, tmp_root, progress, fingerprint, previous_units)
+        ctx = StageContext(project, stage, tmp_root, progress, fingerprint, previous_units,
+                           parent=(parent.root, parent_stored.get("units") or {}) if parent_stored else None)
         started_at = now_utc()
         t0 = time.perf_counter()
         log.info("%s: running (%s)", name, "; ".join(reasons))
@@ -114,14 +130,48 @@ def run_stage(
         return RunResult(name, "ran", reasons, duration_s)
 
 
+_COMPARED = ("params", "inputs", "code")
+
+
+def _same_fingerprint(stored: dict, current: dict) -> bool:
+    return bool(stored) and all(stored.get(k) == current.get(k) for k in _COMPARED)
+
+
+def _take_over(project: Project, parent: Project, stage, parent_stored: dict, reasons: list[str]
+               ) -> RunResult:
+    """The parent's outputs of ``stage`` (same fingerprint) put in place here, with its records."""
+    t0 = time.perf_counter()
+    tmp_root = new_tmp_root(project, stage)
+    try:
+        for rel in stage.outputs(project.params):
+            carry(parent.root / rel, staged_path(tmp_root, rel))
+        swap_into_place(project, stage, tmp_root)
+        write_json_atomic(project.fingerprint_path(stage.name), parent_stored)
+        try:
+            record = json.loads(parent.run_path(stage.name).read_text())
+        except (OSError, ValueError):
+            record = {}
+        write_json_atomic(project.run_path(stage.name), {**record, "carried_from": str(parent.root)})
+        project.failure_path(stage.name).unlink(missing_ok=True)
+    finally:
+        discard(project, stage, tmp_root)
+    log.info("%s: taken over from %s (same fingerprint)", stage.name, parent.root)
+    return RunResult(stage.name, "carried", reasons, time.perf_counter() - t0)
+
+
 def run_all(
     project: Project,
     force: bool = False,
     progress: ProgressFactory = log_progress,
     on_stage: Callable[[RunResult], None] | None = None,
     reuse: bool = True,
+    parent: Project | None = None,
+    only: Collection[str] | None = None,
 ) -> list[RunResult]:
-    """Run every stale stage and everything downstream of it, in dependency order."""
+    """Run every stale stage and everything downstream of it, in dependency order.
+
+    ``only``: run just these stages (the others are neither run nor listed); ``parent``: see
+    :func:`run_stage`."""
     results = []
     if force:
         stale = set(project.registry.names())
@@ -129,10 +179,13 @@ def run_all(
         stale = project.registry.downstream({s.name for s in status(project) if s.reasons}, project.params)
     ran: list[str] = []
     for stage in project.registry.ordered(project.params):
+        if only is not None and stage.name not in only:
+            continue
         if stage.name in stale:
             upstream_ran = [u for u in project.registry.upstream(stage.name, project.params) if u in ran]
             why = [f"upstream reran: {', '.join(upstream_ran)}"] if upstream_ran else []
-            result = run_stage(project, stage.name, force=True, progress=progress, why=why, reuse=reuse)
+            result = run_stage(project, stage.name, force=True, progress=progress, why=why, reuse=reuse,
+                               parent=parent)
             ran.append(stage.name)
         else:
             result = RunResult(stage.name, "skipped", [])

@@ -49,6 +49,10 @@ class Stage:
         run: called with a :class:`~bcnav_pipeline.pipeline.context.StageContext`.
         params: dotted params keys whose values are part of the fingerprint.
         inputs: project-relative paths the stage reads, given the params.
+        optional_inputs: paths the stage reads when they exist (what a command outside the
+            pipeline may have written, e.g. the data-efficiency study's results): their
+            content is part of the fingerprint (a missing one hashes as absent), but they are
+            not DVC dependencies (DVC requires its deps to exist) and no stage produces them.
         outputs: project-relative paths the stage writes, given the params.
         metrics: outputs that are DVC metrics files.
         description: one line for listings (default: first line of ``run``'s docstring).
@@ -63,6 +67,7 @@ class Stage:
     params: tuple[str, ...] = ()
     inputs: PathsFn = _no_paths
     outputs: PathsFn = _no_paths
+    optional_inputs: PathsFn = _no_paths
     metrics: tuple[str, ...] = ()
     description: str = ""
     version: int = 1

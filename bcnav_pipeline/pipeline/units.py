@@ -49,10 +49,12 @@ class UnitLedger:
     ``previous`` is the ``"units"`` mapping of the last successful run's fingerprint (empty:
     nothing to reuse)."""
 
-    def __init__(self, stage: str, code_version: str, previous: Mapping[str, Any]) -> None:
+    def __init__(self, stage: str, code_version: str, previous: Mapping[str, Any],
+                 parent: tuple[Path, Mapping[str, Any]] | None = None) -> None:
         self.stage = stage
         self.code_version = code_version
         self.previous = dict(previous)
+        self.parent = (parent[0], dict(parent[1] or {})) if parent else None
         self._units: dict[str, dict[str, Any]] = {}
 
     def digest(self, unit_key: str, unit_fingerprint: Mapping[str, Any]) -> str:
@@ -71,20 +73,24 @@ class UnitLedger:
             raise StageError(f"stage {self.stage}: unit {unit_key!r} declared twice")
         digest = self.digest(unit_key, unit_fingerprint)
         outputs = list(outputs)
-        stored = self.previous.get(unit_key) or {}
-        stored_outputs = stored.get("outputs") or {}
-        reusable = stored.get("digest") == digest and list(stored_outputs) == outputs
-        if reusable:
-            current = {rel: hash_path(root / rel) for rel in outputs}
-            reusable = current == stored_outputs
-            if not reusable:
-                log.info("%s: unit %s changed on disk since its run; recomputing it", self.stage, unit_key)
+        sources = [(root, self.previous)] + ([self.parent] if self.parent else [])
+        reusable, stored_outputs = False, {}
+        for source_root, previous in sources:
+            stored = previous.get(unit_key) or {}
+            stored_outputs = stored.get("outputs") or {}
+            if stored.get("digest") != digest or list(stored_outputs) != outputs:
+                continue
+            current = {rel: hash_path(source_root / rel) for rel in outputs}
+            if current == stored_outputs:
+                reusable = True
+                break
+            log.info("%s: unit %s changed on disk in %s since its run", self.stage, unit_key, source_root)
         if reusable:
             for rel in outputs:
                 dest = staged_path(tmp_root, rel)
                 if dest.exists():
                     raise StageError(f"stage {self.stage}: unit {unit_key!r} output {rel} is already written")
-                carry(root / rel, dest)
+                carry(source_root / rel, dest)
             self._units[unit_key] = {"digest": digest, "outputs": stored_outputs, "reused": True}
         else:
             self._units[unit_key] = {"digest": digest, "outputs": outputs, "reused": False}

@@ -3,7 +3,8 @@
 Every decision sample becomes three training samples, main, +45 deg and -45 deg corrective
 frames, each with m-stacked features (the corrective state on top of the m-1 preceding
 main-frame states, zeros before the episode start; :mod:`bcnav_pipeline.transforms.augment`).
-``augment.enabled: false`` keeps only the main frames (an ablation).
+``augment.enabled: false`` keeps only the main frames (an ablation). Each (suite, kind) dataset
+is a unit of work: unchanged ones are carried over (:meth:`StageContext.reuse`).
 """
 
 from __future__ import annotations
@@ -33,9 +34,14 @@ def run(ctx: StageContext) -> None:
     p = ctx.params
     m, bins = p.features.stack_size, p.features.bearing_bins
     features = train_features(m, bins, p.sim.lidar.num_beams)
+    shared = ctx.params_slice()  # all of it: the provenance written into the data holds it
     for suite in p.suites:
         for kind in KINDS:
-            src = ctx.input_path(f"datasets/{suite}/{kind}_segments")
+            rel_src, rel_out = f"datasets/{suite}/{kind}_segments", f"datasets/{suite}/{kind}_train"
+            unit = {"params": shared, "inputs": {rel_src: ctx.input_hash(rel_src)}}
+            if ctx.reuse(f"{suite}/{kind}", unit, [rel_out]):
+                continue
+            src = ctx.input_path(rel_src)
             try:
                 episodes = augment_episodes(
                     read_episodes(src), p.actions, m, bins, p.augment.rotation_deg,
@@ -44,7 +50,7 @@ def run(ctx: StageContext) -> None:
             except ValueError as exc:
                 raise StageInputError(f"{src}: {exc}") from None
             summary = write_dataset(
-                ctx.output_path(f"datasets/{suite}/{kind}_train"), f"bcnav/{suite}_{kind}_train",
+                ctx.output_path(rel_out), f"bcnav/{suite}_{kind}_train",
                 DECISION_FPS, features, episodes,
                 provenance=stage_provenance(ctx, suite=suite, kind=kind,
                                             rotation_deg=p.augment.rotation_deg,

@@ -4,6 +4,10 @@ Planner episodes give one sample per recorded decision; human episodes one sampl
 ``segment.displacement_m`` (2.0 m) segment, labelled with the most similar waypoint class
 (:mod:`bcnav_pipeline.transforms.segment`). Tails shorter than the displacement are dropped and
 counted in ``run.json``. One frame per decision; frame k of an episode is decision k.
+
+Each (suite, kind) dataset is a unit of work (:meth:`StageContext.reuse`): when only the human
+recordings change (say, the data-efficiency study's demo counts), the planner segments are
+carried over, not recomputed.
 """
 
 from __future__ import annotations
@@ -34,9 +38,14 @@ def run(ctx: StageContext) -> None:
     """Cut raw episodes into one sample per decision."""
     p = ctx.params
     features = decision_features(p.sim.lidar.num_beams)
+    shared = ctx.params_slice()  # all of it: the provenance written into the data holds it
     for suite in p.suites:
         for kind in KINDS:
-            src = ctx.input_path(f"datasets/{suite}/{kind}_raw")
+            rel_src, rel_out = f"datasets/{suite}/{kind}_raw", f"datasets/{suite}/{kind}_segments"
+            unit = {"params": shared, "inputs": {rel_src: ctx.input_hash(rel_src)}}
+            if ctx.reuse(f"{suite}/{kind}", unit, [rel_out]):
+                continue
+            src = ctx.input_path(rel_src)
             try:
                 episodes = read_episodes(src)
                 result = (segment_planner_episodes(episodes) if kind == "planner" else
@@ -46,7 +55,7 @@ def run(ctx: StageContext) -> None:
             if not result.episodes:
                 raise StageInputError(f"{src}: no episode gives a single decision sample")
             summary = write_dataset(
-                ctx.output_path(f"datasets/{suite}/{kind}_segments"),
+                ctx.output_path(rel_out),
                 f"bcnav/{suite}_{kind}_segments", DECISION_FPS, features, result.episodes,
                 provenance=stage_provenance(ctx, suite=suite, kind=kind,
                                             displacement_m=p.segment.displacement_m),
