@@ -645,6 +645,7 @@ stages:
     - bcnav_pipeline/report/figures.py
     - bcnav_pipeline/report/html.py
     - bcnav_pipeline/report/loaders.py
+    - bcnav_pipeline/report/study.py
     - bcnav_pipeline/report/templates/report.css
     - bcnav_pipeline/report/templates/report.html.jinja
     - bcnav_pipeline/stages/report.py
@@ -666,7 +667,8 @@ stages:
     - train.seeds
     outs:
     - reports/index.html
+    - reports/metrics.json
     - reports/figures
     metrics:
-    - reports/metrics.json:
+    - reports/headline.json:
         cache: false

@@ -151,6 +151,11 @@ report:
   alpha: 0.05
   bootstrap_samples: 2000
   rollouts_per_method_in_map: 1
+study:
+  demo_counts:
+  - 1
+  - 2
+  - 4
 parallel:
   executor: process
   ray_address: null

@@ -407,6 +407,26 @@ class ReportParams(_Section):
     )
 
 
+class StudyParams(_Section):
+    """The data-efficiency study (``bcnav study demos``): bc fine-tuned on fewer or more human
+    demonstrations, everything else as in the main run. No stage reads these."""
+
+    demo_counts: list[int] = Field(
+        default_factory=lambda: [1, 2, 4],
+        description="Human demonstrations per human task of a train world to fine-tune bc with "
+        "(scripted source); the study always adds ingest.demos_per_task, the main run's count [-].",
+    )
+
+    @field_validator("demo_counts")
+    @classmethod
+    def _distinct_counts(cls, counts: list[int]) -> list[int]:
+        if not counts:
+            raise ValueError("at least one demonstration count is required")
+        if len(set(counts)) != len(counts) or min(counts) < 1:
+            raise ValueError(f"demo counts must be distinct and at least 1, got {counts}")
+        return counts
+
+
 class Params(_Section):
     """All parameters of the pipeline (``params.yaml``)."""
 
@@ -428,6 +448,9 @@ class Params(_Section):
     train: TrainParams = Field(default_factory=TrainParams, description="Stages pretrain and finetune.")
     evaluate: EvaluateParams = Field(default_factory=EvaluateParams, description="Stage evaluate.")
     report: ReportParams = Field(default_factory=ReportParams, description="Stage report.")
+    study: StudyParams = Field(
+        default_factory=StudyParams, description="The data-efficiency study (bcnav study demos)."
+    )
     parallel: ParallelParams = Field(
         default_factory=ParallelParams, description="Where stages' work units run."
     )

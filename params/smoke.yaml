@@ -20,3 +20,5 @@ evaluate:
   workers: 1
 report:
   bootstrap_samples: 200
+study:
+  demo_counts: [1, 2]

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Create or update the project's virtual environment (.venv) with Python >= 3.12.
-#   bash scripts/setup.sh          # the package and its runtime dependencies
-#   bash scripts/setup.sh --test   # also the test extra (pytest, dvc, selenium) and, as root on
+#   bash scripts/setup.sh          # the package and its runtime dependencies (DVC included)
+#   bash scripts/setup.sh --test   # also the test extra (pytest, selenium, ray) and, as root on
 #                                  # Debian, chromium + chromedriver for the report's browser test
 # Idempotent: when pyproject.toml has not changed since the last install it only checks and exits.
 set -euo pipefail
@@ -58,8 +58,8 @@ if { ! installed_for "$stamp" && ! { [ -z "$extras" ] && installed_for "$venv/.b
   if ! "$venv/bin/python" -m pip install -e ".$extras" >"$log" 2>&1; then
     tail -n 30 "$log" >&2; echo "setup.sh: pip install failed; full log in $log" >&2; exit 1
   fi
-  "$venv/bin/python" -c 'import bcnav_pipeline, pybullet, lerobot, torch' >/dev/null 2>&1 \
-    || { echo "setup.sh: the install did not complete" >&2; exit 1; }
+  { "$venv/bin/python" -c 'import bcnav_pipeline, pybullet, lerobot, torch, dvc' >/dev/null 2>&1 \
+    && [ -x "$venv/bin/dvc" ]; } || { echo "setup.sh: the install did not complete" >&2; exit 1; }
   echo "$digest" > "$stamp"
 fi
 

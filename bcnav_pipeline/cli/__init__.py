@@ -1,6 +1,6 @@
 """The ``bcnav`` command line. Exit codes: 0 success, 2 bad usage or bad input, 1 internal failure.
 
-Sub-command groups live in their own modules (``stage``, ``dvc``, ``world``, ``dataset``,
+Sub-command groups live in their own modules (``stage``, ``dvc``, ``study``, ``world``, ``dataset``,
 ``demos``, ``bench``); each defines a ``typer.Typer`` named ``app``.
 """
 
@@ -26,6 +26,7 @@ SUBCOMMANDS = {
     "stage": "List, inspect and run the pipeline's stages.",
     "params": "Show or check the effective parameters.",
     "dvc": "Generate or check dvc.yaml.",
+    "study": "The data-efficiency study (bcnav study demos).",
     "world": "List and draw the built-in worlds.",
     "dataset": "List, inspect, validate, export and push datasets.",
     "demos": "Record or import human demonstrations.",

@@ -35,6 +35,7 @@ from bcnav_pipeline.evaluation.summary import (
 )
 from bcnav_pipeline.evaluation.trials import trajectory_xy
 from bcnav_pipeline.report import figures
+from bcnav_pipeline.report.study import study_metrics, study_svg, study_worlds
 from bcnav_pipeline.report.html import render_page
 from bcnav_pipeline.worlds import World
 
@@ -57,6 +58,8 @@ class ReportInputs:
         datasets: one dict per dataset (suite, name, episodes, frames, fps, ...).
         stage_runs: stage name -> contents of ``stages/<stage>/run.json``.
         provenance: git SHA, package versions, python, platform.
+        study: the data-efficiency study's trials by number of human demos per task (``bcnav
+            study demos``); None when the study has not been run.
     """
 
     trials: pd.DataFrame
@@ -67,6 +70,7 @@ class ReportInputs:
     datasets: list[dict[str, Any]] = field(default_factory=list)
     stage_runs: dict[str, dict[str, Any]] = field(default_factory=dict)
     provenance: dict[str, Any] = field(default_factory=dict)
+    study: dict[int, pd.DataFrame] | None = None
 
     @property
     def robot_width_m(self) -> float:
@@ -212,9 +216,22 @@ def build_report(inputs: ReportInputs, params: ReportParams | None = None,
     for s in sections:
         figs[f"{s.suite}_{s.world}_fig4.svg"] = s.fig4_svg.encode("utf-8")
         figs[f"{s.suite}_{s.world}_fig3.png"] = s.fig3_png
+    study = study_worlds(inputs.study, summary, params) if inputs.study else []
+    for w in study:
+        w["svg"] = study_svg(w)
+        figs[f"{w['suite']}_{w['world']}_study_demos.svg"] = w["svg"].encode("utf-8")
     html = render_page(inputs=inputs, summary=summary, claims=claims, trials=everything,
                        sections=sections, alpha=params.alpha,
-                       rollouts_per_method=params.rollouts_per_method_in_map)
-    return ReportArtifacts(html=html, metrics=metrics_dict(summary, claims,
-                                                           per_task_table(everything)),
-                           figures=figs, summary=summary, claims=claims)
+                       rollouts_per_method=params.rollouts_per_method_in_map,
+                       study=study, study_counts=_study_counts(inputs.params))
+    metrics = metrics_dict(summary, claims, per_task_table(everything))
+    if study:
+        metrics["study"] = study_metrics(study)
+    return ReportArtifacts(html=html, metrics=metrics, figures=figs, summary=summary, claims=claims)
+
+
+def _study_counts(params: dict[str, Any]) -> list[int]:
+    """The counts ``bcnav study demos`` would run with these params (empty: unknown)."""
+    counts = params.get("study", {}).get("demo_counts") or []
+    main = params.get("ingest", {}).get("demos_per_task")
+    return sorted({*counts, *([main] if main else [])})

@@ -248,3 +248,51 @@ def world_map_png(
         ax.set_title(title)
         fig.tight_layout()
         return figure_to_png(fig)
+
+
+# ---------------------------------------------------------------------------------------------
+# The data-efficiency study: bc against the number of human demonstrations
+# ---------------------------------------------------------------------------------------------
+
+STUDY_PANELS = {
+    "target_clearance_m": ("Berth: target clearance", "median closest approach [m]"),
+    "inv_mhd": ("Trajectory similarity to human demos", "Hausdorff distance$^{-1}$ [1/m]"),
+    "success": ("Successful navigation rate", "success rate"),
+}
+REFERENCE_STYLES = {methods.BC_PRETRAIN_ONLY: (method_color(methods.BC_PRETRAIN_ONLY), "--"),
+                    methods.HUMAN: (HUMAN_COLOR, ":")}
+
+
+def study_svg(rows: Sequence[Mapping], refs: Mapping[str, Mapping], values: Sequence[str],
+              title: str) -> str:
+    """One panel per value: bc's seed mean against the number of human demos per task (``rows``:
+    ``count`` and a (mean, low, high) triple per value), error bars the interval over seeds;
+    ``refs`` (row -> value -> triple) drawn as horizontal lines."""
+    counts = np.array([r["count"] for r in rows], dtype=float)
+    with plt.rc_context(_rc()):
+        fig, axes = plt.subplots(1, len(values), figsize=(4.2 * len(values), 3.2))
+        for ax, value in zip(np.atleast_1d(axes), values):
+            triples = np.array([r[value] for r in rows], dtype=float).reshape(-1, 3)
+            mean, low, high = triples.T if len(triples) else (np.array([]),) * 3
+            ok = np.isfinite(mean)
+            errors = np.stack([np.nan_to_num(mean - low)[ok], np.nan_to_num(high - mean)[ok]])
+            ax.errorbar(counts[ok], mean[ok], yerr=np.clip(errors, 0, None), color=method_color(methods.PROPOSED),
+                        marker="o", capsize=3, linewidth=1.2, label=methods.display_name(methods.PROPOSED))
+            for method, per_value in refs.items():
+                ref = per_value.get(value, (math.nan,) * 3)[0]
+                if math.isfinite(ref):
+                    color, style = REFERENCE_STYLES.get(method, ("#444444", "-."))
+                    ax.axhline(ref, color=color, linestyle=style, linewidth=1.0,
+                               label=methods.display_name(method))
+            if len(counts):
+                ax.set_xscale("log", base=2)
+                ax.set_xticks(counts, [str(int(c)) for c in counts])
+                ax.minorticks_off()
+            ax.set_xlabel("human demonstrations per task")
+            panel_title, ylabel = STUDY_PANELS.get(value, (value, value))
+            ax.set_title(panel_title)
+            ax.set_ylabel(ylabel)
+        np.atleast_1d(axes)[-1].legend(fontsize=7, loc="best")
+        fig.suptitle(title, fontsize=10)
+        fig.tight_layout()
+        return figure_to_svg(fig)

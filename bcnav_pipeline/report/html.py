@@ -189,9 +189,12 @@ def _stage_rows(stage_runs: dict[str, dict[str, Any]]) -> list[dict[str, Any]]:
 
 def render_page(*, inputs: ReportInputs, summary: Summary, claims: pd.DataFrame,
                 trials: pd.DataFrame, sections: Sequence[WorldSection], alpha: float,
-                rollouts_per_method: int, extra_sections: Sequence[dict[str, str]] = ()) -> str:
+                rollouts_per_method: int, extra_sections: Sequence[dict[str, str]] = (),
+                study: Sequence[dict[str, Any]] = (), study_counts: Sequence[int] = ()) -> str:
     """The whole page as a string. ``trials``: the trials table with the humans' pseudo-trials;
-    ``extra_sections``: further ``{"anchor", "title", "html"}`` sections (trusted HTML)."""
+    ``extra_sections``: further ``{"anchor", "title", "html"}`` sections (trusted HTML);
+    ``study``: the data-efficiency study's worlds (:func:`bcnav_pipeline.report.study.study_worlds`
+    with their ``svg``), empty when it has not been run; ``study_counts``: the counts it runs."""
     prov = inputs.provenance
     proto = {key: None for key in PROTOCOL_KEYS} | dict(inputs.protocol)
     proto["training_seeds"] = proto["training_seeds"] or sorted({int(s) for s in inputs.trials["seed"]})
@@ -222,6 +225,10 @@ def render_page(*, inputs: ReportInputs, summary: Summary, claims: pd.DataFrame,
         sections=world_sections, extra_sections=[
             {**x, "html": Markup(x["html"])} for x in extra_sections],
         rollouts_per_method=rollouts_per_method, datasets=inputs.datasets,
+        study=[{**w, "svg": Markup(w["svg"]), "refs": [
+            {"name": methods.display_name(m), "css": _css(m), **values} for m, values in w["refs"].items()]}
+            for w in study],
+        study_counts=list(study_counts), main_count=(inputs.params.get("ingest") or {}).get("demos_per_task"),
         provenance_rows=provenance_rows, packages=sorted((prov.get("packages") or {}).items()),
         stage_rows=_stage_rows(inputs.stage_runs),
         params_yaml=yaml.safe_dump(inputs.params, sort_keys=False) if inputs.params else "",

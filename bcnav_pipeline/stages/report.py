@@ -1,7 +1,10 @@
 """Stage ``report``: ``reports/index.html`` (one self-contained page), ``reports/metrics.json``
-(the same numbers, for ``dvc metrics show``) and ``reports/figures/``.
+(the same numbers), ``reports/headline.json`` (the headline seed means alone: the DVC metric
+that ``dvc metrics show`` and ``dvc exp show`` list) and ``reports/figures/``.
 
-Reads the trials table and the held-out human demonstrations of every suite. Provenance (stage
+Reads the trials table and the held-out human demonstrations of every suite, and, when
+``bcnav study demos`` has written it, the data-efficiency study's trials (an optional input:
+part of the fingerprint, not a DVC dependency). Provenance (stage
 ``run.json`` files, dataset summaries, git SHA) is read as found and is not part of the
 fingerprint: it changes whenever an upstream stage reruns, which reruns this stage anyway.
 """
@@ -16,10 +19,12 @@ from bcnav_pipeline.pipeline import Stage, StageContext, StageInputError
 from bcnav_pipeline.pipeline.provenance import git_dirty, git_sha, package_versions
 from bcnav_pipeline.report import loaders
 from bcnav_pipeline.report.build import ReportInputs, build_report
+from bcnav_pipeline.report.study import STUDY_TRIALS, load_study
 from bcnav_pipeline.worlds import WorldFileError, load_world
 
 HTML = "reports/index.html"
 METRICS = "reports/metrics.json"
+HEADLINE = "reports/headline.json"
 FIGURES = "reports/figures"
 
 
@@ -40,6 +45,12 @@ def run(ctx: StageContext) -> None:
                 worlds[name] = load_world(name)
         except (ValueError, WorldFileError) as exc:
             raise StageInputError(str(exc)) from None
+    study = None
+    if (ctx.root / STUDY_TRIALS).exists():
+        try:
+            study = load_study(ctx.input_path(STUDY_TRIALS))
+        except ValueError as exc:
+            raise StageInputError(str(exc)) from None
     inputs = ReportInputs(
         trials=pd.concat(tables, ignore_index=True),
         worlds=worlds,
@@ -49,16 +60,20 @@ def run(ctx: StageContext) -> None:
         datasets=loaders.dataset_summaries(ctx.root, list(p.suites)),
         stage_runs=loaders.stage_runs(ctx.root),
         provenance=loaders.provenance(git_sha(ctx.root), git_dirty(ctx.root), package_versions()),
+        study=study,
     )
     artifacts = build_report(inputs, p.report, n_points=p.evaluate.path_resample_points)
     ctx.output_path(HTML).write_text(artifacts.html, encoding="utf-8")
     ctx.output_path(METRICS).write_text(
         json.dumps(artifacts.metrics, indent=2, sort_keys=True, allow_nan=False) + "\n")
+    ctx.output_path(HEADLINE).write_text(
+        json.dumps(artifacts.metrics["headline"], indent=2, sort_keys=True, allow_nan=False) + "\n")
     figures_dir = ctx.output_path(FIGURES)
     figures_dir.mkdir(parents=True, exist_ok=True)
     for name, data in sorted(artifacts.figures.items()):
         (figures_dir / name).write_bytes(data)
     ctx.record("trials", len(inputs.trials))
+    ctx.record("study_counts", sorted(study) if study else [])
     ctx.record("html_bytes", len(artifacts.html.encode("utf-8")))
     ctx.record_seed("bootstrap", 0)
 
@@ -67,7 +82,8 @@ STAGE = Stage(
     name="report",
     params=("suites", "report", "evaluate", "train.seeds"),
     inputs=_inputs,
-    outputs=lambda params: [HTML, METRICS, FIGURES],
-    metrics=(METRICS,),
+    optional_inputs=lambda params: [STUDY_TRIALS],
+    outputs=lambda params: [HTML, METRICS, HEADLINE, FIGURES],
+    metrics=(HEADLINE,),
     run=run,
 )

@@ -1,0 +1,1 @@
+"""Studies that run the pipeline several times with one value varied (``bcnav study``)."""
