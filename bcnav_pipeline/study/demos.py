@@ -125,23 +125,25 @@ def run_study(
     record: dict[str, Any] = {"counts": counts(main.params), "main_count": main.params.ingest.demos_per_task,
                               "seeds": list(main.params.train.seeds), "runs": {}}
     t_start = time.perf_counter()
-    tables = []
+    tables: dict[int, pd.DataFrame] = {}
     with progress("study: demo counts", total=len(record["counts"])) as bar:
-        for count in record["counts"]:
+        main_count = main.params.ingest.demos_per_task
+        # the main project first: the sub-projects take over and reuse what it made
+        for count in [main_count, *(k for k in record["counts"] if k != main_count)]:
             t0 = time.perf_counter()
-            is_main = count == main.params.ingest.demos_per_task
+            is_main = count == main_count
             project = main if is_main else open_sub_project(main, count)
             results = run_all(project, progress=progress, reuse=reuse,
                               parent=None if is_main else main, only=_pipeline_stages(project),
                               on_stage=(lambda r, c=count: on_stage(c, r)) if on_stage else None)
-            tables.append(_bc_trials(project, count))
+            tables[count] = _bc_trials(project, count)
             record["runs"][str(count)] = {
                 "root": "." if is_main else project.root.relative_to(main.root).as_posix(),
                 "wall_s": round(time.perf_counter() - t0, 3),
                 "stages": {r.name: r.status for r in results},
             }
             bar.advance()
-    table = pd.concat(tables, ignore_index=True)
+    table = pd.concat([tables[k] for k in sorted(tables)], ignore_index=True)
     out = main.root / STUDY_TRIALS
     out.parent.mkdir(parents=True, exist_ok=True)
     tmp = out.with_suffix(".parquet.tmp")
