@@ -60,7 +60,7 @@ def test_cli_check_exit_code(fake_project):
     assert out.returncode == 0 and "matches" in out.stdout
 
 
-@pytest.mark.skipif(shutil.which("dvc", path=str(Path(sys.executable).parent)) is None, reason="dvc (test extra) not installed")
+@pytest.mark.skipif(shutil.which("dvc", path=str(Path(sys.executable).parent)) is None, reason="dvc not installed")
 def test_real_dvc_repro_then_nothing_to_do(fake_project):
     env = {
         **os.environ,
