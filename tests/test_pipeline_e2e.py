@@ -97,6 +97,13 @@ class Clone:
         return [line.split()[0] for line in lines if "up to date" not in line]
 
 
+def _numbers(data, prefix: str = "") -> dict[str, float]:
+    """Nested metrics flattened to dotted names, without the nulls (DVC leaves them out)."""
+    if isinstance(data, dict):
+        return {k: v for key, value in data.items() for k, v in _numbers(value, f"{prefix}{key}.").items()}
+    return {} if data is None else {prefix[:-1]: data}
+
+
 def _dataset_hashes(root: Path) -> dict[str, str]:
     from bcnav_pipeline.data import dataset_content_hash
 
@@ -143,7 +150,7 @@ def test_fresh_clone_dvc_repro_metrics_experiments_and_the_study(tmp_path):
     assert headline == repo.json("reports/metrics.json")["headline"]
     shown = json.loads(repo.dvc("metrics", "show", "--json").stdout)
     metric = next(iter(shown.values()))["data"]["reports/headline.json"]["data"]
-    assert metric == headline and metric["simple"]["simple_train"]["bc"]["success"] is not None
+    assert _numbers(metric) == _numbers(headline) and "simple.simple_train.bc.success" in _numbers(metric)
     assert repo.dvc("params", "diff").stdout.strip() == ""
     dag = repo.dvc("dag").stdout
     assert all(s in dag for s in STAGES)
@@ -194,4 +201,4 @@ def test_fresh_clone_dvc_repro_metrics_experiments_and_the_study(tmp_path):
     assert len(runs) == 1
     data = runs[0]["data"]
     assert data["params"]["params.yaml"]["data"]["evaluate"]["trials_per_task"] == 1
-    assert data["metrics"]["reports/headline.json"]["data"] == headline
+    assert _numbers(data["metrics"]["reports/headline.json"]["data"]) == _numbers(headline)
