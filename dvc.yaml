@@ -666,9 +666,12 @@ stages:
     - evaluate
     - train.seeds
     outs:
-    - reports/index.html
-    - reports/metrics.json
-    - reports/figures
+    - reports/index.html:
+        cache: false
+    - reports/metrics.json:
+        cache: false
+    - reports/figures:
+        cache: false
     metrics:
     - reports/headline.json:
         cache: false

@@ -238,5 +238,7 @@ def test_an_optional_input_is_fingerprinted_but_not_required(root):
     (root / OPTIONAL).write_text("[1]")
     assert run_stage(project(root, stage=OPT), "opt").status == "ran"
     assert (root / "stages/opt/out.json").read_text() == "[1]"
-    assert "deps" not in dvc_stages(project(root, stage=OPT))["opt"] or \
-        OPTIONAL not in dvc_stages(project(root, stage=OPT))["opt"]["deps"]
+    entry = dvc_stages(project(root, stage=OPT))["opt"]
+    assert OPTIONAL not in entry.get("deps", [])
+    # DVC's run cache must not restore outputs made from another optional input
+    assert entry["outs"] == [{"stages/opt/out.json": {"cache": False}}]

@@ -2,7 +2,10 @@
 
 A DVC stage's deps are the stage's inputs and its code files inside the project
 (:func:`~bcnav_pipeline.pipeline.fingerprint.code_files`, the computation behind the code
-version), so DVC and ``bcnav stage status`` agree on what a code change makes stale.
+version), so DVC and ``bcnav stage status`` agree on what a code change makes stale. A stage
+with optional inputs (which are not DVC deps: DVC requires deps to exist) declares its outputs
+``cache: false``, which keeps DVC's run cache from restoring outputs made from other optional
+inputs (the report without the data-efficiency study's section, say).
 """
 
 from __future__ import annotations
@@ -36,7 +39,11 @@ def dvc_stages(project: Project) -> dict:
             entry["deps"] = deps
         if stage.params:
             entry["params"] = list(stage.params)
-        outs = [o for o in outputs if o not in stage.metrics]
+        outs: list = [o for o in outputs if o not in stage.metrics]
+        if outs and stage.optional_inputs(project.params):
+            # DVC cannot see optional inputs, so its run cache would restore outputs made from
+            # other ones: an uncached output turns the run cache off for the stage.
+            outs = [{o: {"cache": False}} for o in outs]
         if outs:
             entry["outs"] = outs
         metrics = [m for m in stage.metrics if m in outputs]

@@ -28,7 +28,6 @@ demonstrations of a smaller count are the first k of a larger one. The held-out 
 
 from __future__ import annotations
 
-import json
 import logging
 import time
 from collections.abc import Callable
