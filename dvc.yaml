@@ -667,11 +667,11 @@ stages:
     - train.seeds
     outs:
     - reports/index.html:
-        cache: false
+        persist: true
     - reports/metrics.json:
-        cache: false
+        persist: true
     - reports/figures:
-        cache: false
+        persist: true
     metrics:
     - reports/headline.json:
         cache: false

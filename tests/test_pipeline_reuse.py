@@ -241,4 +241,4 @@ def test_an_optional_input_is_fingerprinted_but_not_required(root):
     entry = dvc_stages(project(root, stage=OPT))["opt"]
     assert OPTIONAL not in entry.get("deps", [])
     # DVC's run cache must not restore outputs made from another optional input
-    assert entry["outs"] == [{"stages/opt/out.json": {"cache": False}}]
+    assert entry["outs"] == [{"stages/opt/out.json": {"persist": True}}]

@@ -4,8 +4,9 @@ A DVC stage's deps are the stage's inputs and its code files inside the project
 (:func:`~bcnav_pipeline.pipeline.fingerprint.code_files`, the computation behind the code
 version), so DVC and ``bcnav stage status`` agree on what a code change makes stale. A stage
 with optional inputs (which are not DVC deps: DVC requires deps to exist) declares its outputs
-``cache: false``, which keeps DVC's run cache from restoring outputs made from other optional
-inputs (the report without the data-efficiency study's section, say).
+``persist: true``, which keeps DVC's run cache from restoring outputs made from other optional
+inputs (the report without the data-efficiency study's section, say); the stage replaces its
+outputs atomically itself, so DVC not deleting them first changes nothing else.
 """
 
 from __future__ import annotations
@@ -42,8 +43,9 @@ def dvc_stages(project: Project) -> dict:
         outs: list = [o for o in outputs if o not in stage.metrics]
         if outs and stage.optional_inputs(project.params):
             # DVC cannot see optional inputs, so its run cache would restore outputs made from
-            # other ones: an uncached output turns the run cache off for the stage.
-            outs = [{o: {"cache": False}} for o in outs]
+            # other ones; DVC neither saves nor restores runs of a stage with persistent outputs
+            # (and `cache: false` would not do: `dvc commit` still saves the run).
+            outs = [{o: {"persist": True}} for o in outs]
         if outs:
             entry["outs"] = outs
         metrics = [m for m in stage.metrics if m in outputs]
