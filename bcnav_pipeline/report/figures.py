@@ -286,6 +286,7 @@ def study_svg(rows: Sequence[Mapping], refs: Mapping[str, Mapping], values: Sequ
                                label=methods.display_name(method))
             if len(counts):
                 ax.set_xscale("log", base=2)
+                ax.set_xlim(counts.min() / 1.3, counts.max() * 1.3)  # also when every value is NaN
                 ax.set_xticks(counts, [str(int(c)) for c in counts])
                 ax.minorticks_off()
             ax.set_xlabel("human demonstrations per task")
