@@ -708,6 +708,7 @@ stages:
     - bcnav_pipeline/report/figures.py
     - bcnav_pipeline/report/html.py
     - bcnav_pipeline/report/loaders.py
+    - bcnav_pipeline/report/study.py
     - bcnav_pipeline/report/templates/report.css
     - bcnav_pipeline/report/templates/report.html.jinja
     - bcnav_pipeline/stages/report.py
@@ -728,8 +729,12 @@ stages:
     - evaluate
     - train.seeds
     outs:
-    - reports/index.html
-    - reports/figures
-    metrics:
+    - reports/index.html:
+        persist: true
     - reports/metrics.json:
+        persist: true
+    - reports/figures:
+        persist: true
+    metrics:
+    - reports/headline.json:
         cache: false

@@ -36,7 +36,7 @@ from bcnav_pipeline.config.data_stages import (
     AugmentParams,
 )
 from bcnav_pipeline.config.training import TrainPhaseParams, TrainParams
-from bcnav_pipeline.config.evaluation import EvaluateParams, ParallelParams, ReportParams
+from bcnav_pipeline.config.evaluation import EvaluateParams, ParallelParams, ReportParams, StudyParams
 from bcnav_pipeline.config.loading import default_params_yaml, load_params, parse_override
 
 __all__ = [
@@ -63,6 +63,7 @@ __all__ = [
     "EvaluateParams",
     "ParallelParams",
     "ReportParams",
+    "StudyParams",
     "Params",
     "get_dotted",
     "load_params",

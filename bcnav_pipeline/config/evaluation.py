@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import Literal
 
-from pydantic import Field
+from pydantic import Field, field_validator
 
 from bcnav_pipeline.config.base import Section
 
@@ -60,3 +60,23 @@ class ReportParams(Section):
     rollouts_per_method_in_map: int = Field(
         1, ge=0, description="Sample rollouts drawn in the Fig. 3 map per method and task."
     )
+
+
+class StudyParams(Section):
+    """The data-efficiency study (``bcnav study demos``): bc fine-tuned on fewer or more human
+    demonstrations, everything else as in the main run. No stage reads these."""
+
+    demo_counts: list[int] = Field(
+        default_factory=lambda: [1, 2, 4],
+        description="Human demonstrations per human task of a train world to fine-tune bc with "
+        "(scripted source); the study always adds ingest.demos_per_task, the main run's count [-].",
+    )
+
+    @field_validator("demo_counts")
+    @classmethod
+    def _distinct_counts(cls, counts: list[int]) -> list[int]:
+        if not counts:
+            raise ValueError("at least one demonstration count is required")
+        if len(set(counts)) != len(counts) or min(counts) < 1:
+            raise ValueError(f"demo counts must be distinct and at least 1, got {counts}")
+        return counts

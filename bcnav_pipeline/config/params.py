@@ -14,7 +14,12 @@ from bcnav_pipeline.config.data_stages import (
     SegmentParams,
 )
 from bcnav_pipeline.config.dotted import get_dotted
-from bcnav_pipeline.config.evaluation import EvaluateParams, ParallelParams, ReportParams
+from bcnav_pipeline.config.evaluation import (
+    EvaluateParams,
+    ParallelParams,
+    ReportParams,
+    StudyParams,
+)
 from bcnav_pipeline.config.nav import NavParams
 from bcnav_pipeline.config.training import TrainParams
 from bcnav_pipeline.config.world_sim import ActionParams, FeatureParams, SimParams, SuiteParams
@@ -41,6 +46,9 @@ class Params(Section):
     train: TrainParams = Field(default_factory=TrainParams, description="Stages pretrain and finetune.")
     evaluate: EvaluateParams = Field(default_factory=EvaluateParams, description="Stage evaluate.")
     report: ReportParams = Field(default_factory=ReportParams, description="Stage report.")
+    study: StudyParams = Field(
+        default_factory=StudyParams, description="The data-efficiency study (bcnav study demos)."
+    )
     parallel: ParallelParams = Field(
         default_factory=ParallelParams, description="Where stages' work units run."
     )
