@@ -737,4 +737,4 @@ stages:
         persist: true
     metrics:
     - reports/headline.json:
-        cache: false
+        persist: true

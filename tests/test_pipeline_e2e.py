@@ -154,10 +154,10 @@ def test_fresh_clone_dvc_repro_metrics_experiments_and_the_study(tmp_path):
     assert repo.dvc("params", "diff").stdout.strip() == ""
     dag = repo.dvc("dag").stdout
     assert all(s in dag for s in STAGES)
-    # the results are committed as a user would (dvc.lock and the metric live in git)
-    repo.git("add", "dvc.lock", "reports/headline.json")
-    assert repo.git("status", "--porcelain").stdout.strip().splitlines() == [
-        "A  dvc.lock", "A  reports/headline.json"]
+    # the results are committed as a user would: dvc.lock in git, every output (the metric
+    # too) in DVC's cache, nothing generated in git
+    repo.git("add", "dvc.lock")
+    assert repo.git("status", "--porcelain").stdout.strip().splitlines() == ["A  dvc.lock"]
     repo.git("commit", "-qm", "smoke results")
 
     # a params edit run by bcnav: DVC sees new outputs until `dvc commit -f` (the README)
@@ -191,7 +191,7 @@ def test_fresh_clone_dvc_repro_metrics_experiments_and_the_study(tmp_path):
     again = repo.dvc("repro").stdout
     assert "Running stage 'report'" in again and again.count("Running stage") == 1
     assert (repo.root / "reports/metrics.json").read_bytes() == before
-    repo.git("add", "dvc.lock", "reports/headline.json")
+    repo.git("add", "dvc.lock")
     repo.git("commit", "-qm", "study")
 
     # an experiment: back to one trial per task; dvc exp show lists its headline metrics

@@ -41,16 +41,18 @@ def dvc_stages(project: Project) -> dict:
         if stage.params:
             entry["params"] = list(stage.params)
         outs: list = [o for o in outputs if o not in stage.metrics]
-        if outs and stage.optional_inputs(project.params):
+        metrics: list = [m for m in stage.metrics if m in outputs]
+        if stage.optional_inputs(project.params):
             # DVC cannot see optional inputs, so its run cache would restore outputs made from
             # other ones; DVC neither saves nor restores runs of a stage with persistent outputs
             # (and `cache: false` would not do: `dvc commit` still saves the run).
             outs = [{o: {"persist": True}} for o in outs]
+            metrics = [{m: {"persist": True}} for m in metrics]
         if outs:
             entry["outs"] = outs
-        metrics = [m for m in stage.metrics if m in outputs]
+        # metrics live in DVC's cache like every other output (git never holds generated files)
         if metrics:
-            entry["metrics"] = [{m: {"cache": False}} for m in metrics]
+            entry["metrics"] = metrics
         stages[stage.name] = entry
     return stages
 

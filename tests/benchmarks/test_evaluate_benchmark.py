@@ -16,7 +16,8 @@ def test_rate_benchmark_prints_the_median_of_its_passes(capsys):
     (line,) = [x for x in capsys.readouterr().out.splitlines() if x.startswith("[rate]")]
     rate = _rates(line)[0]  # (the figure, then the target)
     passes = [float(x.replace(",", "")) for x in line.split("passes: ")[1].split(" /s")[0].split(", ")]
-    assert rate > 0 and len(passes) == 2 and min(passes) <= rate <= max(passes)
+    # the passes print rounded to whole steps/s, the median to one decimal
+    assert rate > 0 and len(passes) == 2 and min(passes) - 0.5 <= rate <= max(passes) + 0.5
 
 
 def test_breakdown_benchmark_times_every_part(capsys):

@@ -198,5 +198,6 @@ def test_the_pipeline_sits_below_the_library_and_above_nothing_but_config_and_po
             allowed = ("bcnav_pipeline.pipeline", "bcnav_pipeline.config", "bcnav_pipeline.portability")
             outside = {n for n in imports if not n.startswith(allowed)}
             assert outside == set(), rel
-        elif not rel.startswith(("stages/", "cli/")) and rel not in glue:
+        # study/: runs the pipeline once per demo count, a command above it like cli/
+        elif not rel.startswith(("stages/", "cli/", "study/")) and rel not in glue:
             assert not {n for n in imports if n.startswith("bcnav_pipeline.pipeline")}, rel
