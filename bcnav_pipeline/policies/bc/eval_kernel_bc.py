@@ -28,7 +28,7 @@ import numpy as np
 from numba import njit
 
 from bcnav_pipeline.constants import OBS_DISTANCE_STACK, OBS_LIDAR_STACK
-from bcnav_pipeline.features import StateStack, bearing_bin
+from bcnav_pipeline.features import StateStack, bearing_bin, push_state
 
 if TYPE_CHECKING:
     from bcnav_pipeline.policies.bc.modeling_bc import BCModel
@@ -111,18 +111,10 @@ def _push_and_choose(stack_lidar: np.ndarray, stack_semantic: np.ndarray,
                      stack_bearing: np.ndarray, stack_distance: np.ndarray, lidar: np.ndarray,
                      semantic: np.ndarray, bearing_index: int, distance_m: float,
                      weights: BCWeights, scratch: Scratch) -> int:
-    """:meth:`StateStack.push` of one state on the stack buffers (in place, the same float32
-    values), then the index of the largest of :func:`_logits` (``np.argmax``'s)."""
-    for i in range(stack_lidar.shape[0] - 1, 0, -1):
-        stack_lidar[i] = stack_lidar[i - 1]
-        stack_semantic[i] = stack_semantic[i - 1]
-        stack_bearing[i] = stack_bearing[i - 1]
-        stack_distance[i] = stack_distance[i - 1]
-    stack_lidar[0] = lidar
-    stack_semantic[0] = semantic
-    stack_bearing[0] = 0.0
-    stack_bearing[0, bearing_index] = 1.0
-    stack_distance[0] = distance_m
+    """:func:`~bcnav_pipeline.features.push_state` of one state on the stack buffers (in
+    place), then the index of the largest of :func:`_logits` (``np.argmax``'s)."""
+    push_state(stack_lidar, stack_semantic, stack_bearing, stack_distance, lidar, semantic,
+               bearing_index, distance_m)
     return int(np.argmax(_logits(stack_lidar, stack_semantic, stack_bearing, stack_distance,
                                  weights, scratch)))
 
