@@ -41,15 +41,17 @@ def demo_seed(base_seed: int, world: str, task_id: str, index: int) -> int:
     return (base_seed * 1_000_003 + zlib.crc32(f"{world}/{task_id}/{index}".encode())) % 2**31
 
 
-def script_jobs(suite: SuiteParams, params: Params) -> list[ScriptJob]:
-    """The scripted demonstrations of one suite, human tasks first (module docstring)."""
+def script_jobs(suite: SuiteParams, params: Params,
+                kinds: tuple[str, ...] = ("human", "eval")) -> list[ScriptJob]:
+    """The scripted demonstrations of one suite's tasks of ``kinds``, human tasks first
+    (module docstring)."""
     ingest = params.ingest
     jobs: list[ScriptJob] = []
     wanted = [(suite.train_world, "human", ingest.demos_per_task)]
     wanted += [(suite.train_world, "eval", ingest.eval_demos_per_task)]
     if suite.test_world != suite.train_world:
         wanted += [(suite.test_world, "eval", ingest.eval_demos_per_task)]
-    for world_name, kind, count in wanted:
+    for world_name, kind, count in [w for w in wanted if w[1] in kinds]:
         world = load_world(world_name, robot=params.sim.robot)
         for task_id in sorted(world.tasks_of_kind(kind)):
             for k in range(count):

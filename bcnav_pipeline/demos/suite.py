@@ -31,9 +31,11 @@ class SuiteRecordings:
 
 
 def sort_and_validate(
-    recordings: list[Recording], suite_name: str, suite: SuiteParams, params: Params
+    recordings: list[Recording], suite_name: str, suite: SuiteParams, params: Params,
+    required: tuple[str, ...] = ("human", "eval"),
 ) -> SuiteRecordings:
     """Validate every recording (:func:`validate_recording`) and sort it (module docstring).
+    A destination in ``required`` left empty is an error.
 
     Raises :class:`RecordingError` ``"<file>: <reason>"`` for the first bad recording.
     """
@@ -65,11 +67,11 @@ def sort_and_validate(
             out.human.append(rec)
         else:
             out.eval.append(rec)
-    if not out.human:
+    if "human" in required and not out.human:
         raise RecordingError(
             f"suite {suite_name!r}: no demonstration of a human task of {suite.train_world!r}"
         )
-    if not out.eval:
+    if "eval" in required and not out.eval:
         raise RecordingError(
             f"suite {suite_name!r}: no held-out reference demonstration of an eval task of "
             f"{suite.train_world!r} or {suite.test_world!r}"

@@ -6,6 +6,11 @@
 ``datasets/raw/<suite>/`` to ingest them as recordings). ``ingest.source: recordings`` reads
 ``<ingest.raw_dir>/<suite>/`` (layout: :mod:`bcnav_pipeline.demos.layout`). Every recording is
 validated before anything is simulated; a bad one fails the stage naming the file and why.
+
+Units of reuse (``ctx.reuse``): per suite, the fine-tuning demos (``human_raw``) and the
+held-out references (``human_eval_raw``), each with its scripted pose logs. A unit's params
+leave out the other unit's count, so a change of ``ingest.demos_per_task`` (the
+data-efficiency study) drives and re-simulates the fine-tuning demos only.
 """
 
 from __future__ import annotations
@@ -25,18 +30,24 @@ from bcnav_pipeline.demos.scripted import ScriptedDemoError
 from bcnav_pipeline.demos.suite import sort_and_validate
 from bcnav_pipeline.parallel import JobRunner, release_worlds
 from bcnav_pipeline.pipeline import Stage, StageContext, StageInputError
+from bcnav_pipeline.worlds.loader import load_world
 
 NAME = "ingest_human_demos"
+#: The units of work of a suite: its fine-tuning demos and its held-out reference demos.
+DATASETS = {"human": "human_raw", "eval": "human_eval_raw"}
+_OTHER_KIND_COUNT = {"human": "eval_demos_per_task", "eval": "demos_per_task"}
 
 
 def _recordings_dir(suite: str) -> str:
     return f"stages/{NAME}/recordings/{suite}"
 
 
+def _suite_inputs(params: Params, suite_name: str) -> list[str]:
+    return [f"{params.ingest.raw_dir}/{suite_name}"] if params.ingest.source == "recordings" else []
+
+
 def _inputs(params: Params) -> list[str]:
-    if params.ingest.source == "recordings":
-        return [f"{params.ingest.raw_dir}/{suite}" for suite in params.suites]
-    return []
+    return [rel for suite_name in params.suites for rel in _suite_inputs(params, suite_name)]
 
 
 def _outputs(params: Params) -> list[str]:
@@ -48,9 +59,40 @@ def _outputs(params: Params) -> list[str]:
     return out
 
 
-def _scripted(ctx: StageContext, runner: JobRunner, suite_name: str) -> list[Recording]:
+def _unit_outputs(params: Params, suite_name: str, kind: str) -> list[str]:
+    """What one unit (suite x kind) writes: its dataset and, for scripted demos, the pose-log
+    folder of each of its tasks."""
+    outputs = [f"datasets/{suite_name}/{DATASETS[kind]}"]
+    if params.ingest.source == "scripted":
+        suite = params.suites[suite_name]
+        worlds = dict.fromkeys([suite.train_world] if kind == "human"
+                               else [suite.train_world, suite.test_world])
+        for world_name in worlds:
+            world = load_world(world_name, robot=params.sim.robot)
+            outputs += [f"{_recordings_dir(suite_name)}/{world_name}/{task_id}"
+                        for task_id in sorted(world.tasks_of_kind(kind))]
+    return outputs
+
+
+def _unit_params(ctx: StageContext, kind: str) -> dict:
+    """The stage's params less the count of the other kind's demos (the study varies
+    ``ingest.demos_per_task``; the held-out references do not depend on it)."""
+    data = ctx.params_slice()
+    data["ingest"] = {k: v for k, v in data["ingest"].items() if k != _OTHER_KIND_COUNT[kind]}
+    return data
+
+
+def _provenance(ctx: StageContext, suite_name: str, kind: str) -> dict:
+    """The stage's provenance with the unit's params (a reused unit's data holds no count it
+    does not depend on)."""
+    return {**stage_provenance(ctx, suite=suite_name, source=ctx.params.ingest.source),
+            "params": _unit_params(ctx, kind)}
+
+
+def _scripted(ctx: StageContext, runner: JobRunner, suite_name: str,
+              kinds: tuple[str, ...]) -> list[Recording]:
     p = ctx.params
-    jobs = script_jobs(p.suites[suite_name], p)
+    jobs = script_jobs(p.suites[suite_name], p, kinds)
     ctx.record_seed(f"scripted.{suite_name}", p.ingest.seed)
     recordings = []
     with ctx.progress(f"{suite_name}: scripted demos", total=len(jobs)) as bar:
@@ -101,15 +143,24 @@ def _run(ctx: StageContext, runner: JobRunner) -> None:
     features = raw_features(p.sim.lidar.num_beams)
     checked = {}
     for suite_name, suite in p.suites.items():  # every recording is checked before any work
-        recs = (_scripted(ctx, runner, suite_name) if p.ingest.source == "scripted"
+        inputs = {rel: ctx.input_hash(rel) for rel in _suite_inputs(p, suite_name)}
+        kinds = tuple(
+            kind for kind in DATASETS
+            if not ctx.reuse(f"{suite_name}/{kind}",
+                             {"params": _unit_params(ctx, kind), "inputs": inputs},
+                             _unit_outputs(p, suite_name, kind)))
+        if not kinds:
+            continue
+        recs = (_scripted(ctx, runner, suite_name, kinds) if p.ingest.source == "scripted"
                 else _real(ctx, suite_name))
         try:
-            checked[suite_name] = sort_and_validate(recs, suite_name, suite, p)
+            checked[suite_name] = (kinds, sort_and_validate(recs, suite_name, suite, p, kinds))
         except RecordingError as exc:
             raise StageInputError(str(exc)) from None
-    for suite_name, sorted_recs in checked.items():
-        for kind, group in (("human", sorted_recs.human), ("eval", sorted_recs.eval)):
-            name = "human_raw" if kind == "human" else "human_eval_raw"
+    for suite_name, (kinds, sorted_recs) in checked.items():
+        for kind in kinds:
+            name = DATASETS[kind]
+            group = sorted_recs.human if kind == "human" else sorted_recs.eval
             with ctx.progress(f"{suite_name}: {name}", total=len(group)) as bar:
                 episodes = []
                 for episode in runner.imap(functools.partial(run_episode_job, params=p), group):
@@ -118,7 +169,7 @@ def _run(ctx: StageContext, runner: JobRunner) -> None:
             summary = write_dataset(
                 ctx.output_path(f"datasets/{suite_name}/{name}"), f"bcnav/{suite_name}_{name}",
                 fps, features, episodes,
-                provenance=stage_provenance(ctx, suite=suite_name, source=p.ingest.source),
+                provenance=_provenance(ctx, suite_name, kind),
             )
             ctx.record(f"{suite_name}.{name}.episodes", summary.num_episodes)
             ctx.record(f"{suite_name}.{name}.frames", summary.num_frames)

@@ -10,9 +10,9 @@
   the same runner with the main project as *parent* (:mod:`bcnav_pipeline.pipeline.runner`).
   A stage whose fingerprint equals the parent's takes the parent's outputs over as hard links
   (``generate_planner_demos``); a stage that runs reuses the parent's units with the same
-  digest (the planner datasets in ``segment`` and ``augment``, the bc runs in ``pretrain``), so
-  only ``ingest_human_demos``, the human datasets, ``finetune`` (bc) and ``evaluate`` (bc) are
-  computed per count. Each sub-project keeps its own records, so a rerun of the study with
+  digest (the held-out references in ``ingest_human_demos``, the planner datasets in
+  ``segment`` and ``augment``, the bc runs in ``pretrain``), so only the fine-tuning demos, the
+  human datasets, ``finetune`` (bc) and ``evaluate`` (bc) are computed per count. Each sub-project keeps its own records, so a rerun of the study with
   nothing changed runs nothing.
 
 Then the bc trials of every count go to ``stages/study/demos/trials.parquet`` (column

@@ -106,10 +106,10 @@ def _raw_folder(root, params):
 
 def _add_ros2_bag(raw):
     """A ROS 2 bag (odometry 0.8 m/s along +x from (1, 1), /cmd_vel, /scan) for human_3."""
-    from test_demos_recordings import _write_bag
+    from recording_factories import write_bag
 
     (raw / "simple_train" / "human_3").mkdir(parents=True)
-    _write_bag(raw / "simple_train" / "human_3" / "bag1", ros1=False)
+    write_bag(raw / "simple_train" / "human_3" / "bag1", ros1=False)
 
 
 def test_recordings_source_reads_the_raw_layout(tmp_path):
@@ -164,8 +164,30 @@ def test_missing_raw_folder_is_an_input_error(tmp_path):
 
 
 def test_ingested_datasets_record_stage_provenance(scripted):
-    for name in ("human_raw", "human_eval_raw"):
+    sliced = scripted.params.slice(ingest_human_demos.STAGE.params)
+    for name, other_count in (("human_raw", "eval_demos_per_task"),
+                              ("human_eval_raw", "demos_per_task")):
         made_by = read_provenance(scripted.root / "datasets/simple" / name)["provenance"]
         assert made_by["stage"] == ingest_human_demos.NAME
-        assert made_by["params"] == scripted.params.slice(ingest_human_demos.STAGE.params)
+        expected = {**sliced, "ingest": {k: v for k, v in sliced["ingest"].items() if k != other_count}}
+        assert made_by["params"] == expected
         assert "git_sha" not in made_by and made_by["suite"] == "simple" and made_by["source"] == "scripted"
+
+
+def test_a_new_demo_count_reruns_the_fine_tuning_demos_only(tmp_path):
+    project = _project(tmp_path, _params())
+    run_stage(project, "ingest_human_demos")
+    eval_dataset = tmp_path / "datasets/simple/human_eval_raw"
+    before = {p.relative_to(tmp_path): p.read_bytes() for p in eval_dataset.rglob("*") if p.is_file()}
+    project = _project(tmp_path, _params(demos_per_task=2))
+    result = run_stage(project, "ingest_human_demos")
+    assert result.status == "ran"
+    run = json.loads((tmp_path / "stages/ingest_human_demos/run.json").read_text())
+    assert run["units"] == {"reused": ["simple/eval"], "computed": ["simple/human"]}
+    assert run["records"]["simple.human_raw.episodes"] == 6
+    assert "simple.human_eval_raw.episodes" not in run["records"]
+    after = {p.relative_to(tmp_path): p.read_bytes() for p in eval_dataset.rglob("*") if p.is_file()}
+    assert after == before
+    folder = tmp_path / "stages/ingest_human_demos/recordings/simple"
+    assert len(list(folder.rglob("*.csv"))) == 6 + 6  # 2 per human task, the 6 references kept
+    assert len(read_episodes(tmp_path / "datasets/simple/human_raw")) == 6
