@@ -8,8 +8,10 @@ Usage::
     bcnav bench baselines --checkpoints stages/finetune/simple
 
 * ``rollout``: the baselines' trials on the first eval task of every world, through
-  :func:`bcnav_pipeline.evaluation.worker.run_job` (one scan, one policy forward and one
-  simulator step per 0.1 s tick) in one warm process: wall time per control tick, ticks/s,
+  :func:`bcnav_pipeline.evaluation.worker.run_job` (per 0.1 s tick: one scan and one
+  simulator step per trial, one policy forward for the job's trials in lockstep; by default
+  as many trials per job as the evaluate stage's) in one warm process: wall time per control
+  tick, ticks/s,
   and CPU time per tick (what one idle core would give, on a machine shared with other work).
   At paper scale the two baselines take ~680k ticks, so 0.1 ms per tick is ~1 CPU-min.
 * ``scan``: :meth:`Simulation.scan` with the evaluation's lidar noise at random spawn poses:
@@ -112,10 +114,13 @@ def _measure_scans(params, world_name: str, scans: int, repeats: int
 
 
 def main(argv: list[str] | None = None) -> int:
+    from bcnav_pipeline.evaluation.plan import TRIALS_PER_JOB
+
     parser = argparse.ArgumentParser(prog="bcnav bench baselines", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--only", nargs="+", choices=SECTIONS, default=list(SECTIONS))
-    parser.add_argument("--trials", type=int, default=4, help="Trials per world and method.")
+    parser.add_argument("--trials", type=int, default=TRIALS_PER_JOB,
+                        help="Trials per world and method (one job, run in lockstep).")
     parser.add_argument("--scans", type=int, default=1000, help="Scans per world and timed run.")
     parser.add_argument("--repeats", type=int, default=3, help="Timed runs; medians are printed.")
     parser.add_argument("--worlds", nargs="+", default=None, help="Default: all built-in.")

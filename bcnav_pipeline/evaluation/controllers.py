@@ -40,9 +40,12 @@ class WaypointChooser(Protocol):
 
 
 class VelocityController(Protocol):
-    def reset(self) -> None: ...
-    def command(self, lidar_m: np.ndarray, semantic: np.ndarray, pose: np.ndarray,
-                goal_xy: np.ndarray) -> tuple[float, float]: ...
+    """Commands for a batch of trials in lockstep, one row per trial."""
+
+    def reset(self, batch_size: int = 1) -> None: ...
+    def keep(self, rows: np.ndarray) -> None: ...
+    def commands(self, lidar_m: np.ndarray, semantic: np.ndarray | None, poses: np.ndarray,
+                 goal_xy: np.ndarray) -> np.ndarray: ...
 
 
 def stacked_columns(stacked: StackedState) -> dict[str, Any]:
@@ -157,7 +160,8 @@ class PlannerChooser:
 
 
 class PolicyVelocityController:
-    """An end-to-end baseline at the control rate. Bojarski reads stacks of consecutive
+    """An end-to-end baseline at the control rate, for a batch of trials run in lockstep
+    (one network forward per tick for all of them). Bojarski reads stacks of consecutive
     control frames (zero-initialised at the start of a trial); Pfeiffer the current lidar and
     the goal (bearing, distance)."""
 
@@ -172,31 +176,37 @@ class PolicyVelocityController:
         """Whether the policy reads the semantic vector (else scans may skip its rays)."""
         return self._frames.needs_semantic
 
-    def reset(self) -> None:
-        self._frames.reset()
+    def reset(self, batch_size: int = 1) -> None:
+        """Start ``batch_size`` trials."""
+        self._frames.reset(batch_size)
 
-    def command(self, lidar_m: np.ndarray, semantic: np.ndarray | None, pose: np.ndarray,
-                goal_xy: np.ndarray) -> tuple[float, float]:
-        out = self.policy.predict(self._frames.push(lidar_m, semantic, pose, goal_xy))
-        v, w = out.reshape(-1).tolist()[:2]
-        return v, w
+    def keep(self, rows: np.ndarray) -> None:
+        """Go on with the trials in ``rows`` (indices into the current batch) only."""
+        self._frames.keep(rows)
+
+    def commands(self, lidar_m: np.ndarray, semantic: np.ndarray | None, poses: np.ndarray,
+                 goal_xy: np.ndarray) -> np.ndarray:
+        """``(B, 2)`` float64 ``(v [m/s], omega [rad/s])``, row b for the trial of row b of
+        ``lidar_m`` / ``semantic`` ``(B, num_beams)`` and ``poses`` ``(B, 3)``."""
+        out = self.policy.predict(self._frames.push(lidar_m, semantic, poses, goal_xy))
+        return out.numpy().astype(np.float64).reshape(len(poses), -1)[:, :2]
 
 
 class ControlFrames:
-    """The columns a baseline's processor reads, kept up to date one control frame at a time.
+    """The columns a baseline's processor reads, kept up to date one control frame at a time,
+    for a batch of trials (one row each).
 
-    :meth:`push` returns the same dict every time, a batch of one: the current lidar
-    (``OBS_LIDAR``), semantic vector (``OBS_SEMANTIC``) and goal ``[bearing, distance]``
-    (``OBS_GOAL``), and the :class:`~bcnav_pipeline.features.StateStack` stacks of the m
-    latest frames (``OBS_*_STACK``), equal to ``stacked_columns(stack.push(state))``. The
-    tensors are views of numpy buffers updated in place, so a tick makes no new tensors, and
-    only the columns in ``keys`` (a processor's ``input_keys``; empty: all) are kept.
+    :meth:`push` returns the same dict until the batch changes (:meth:`reset`, :meth:`keep`):
+    the current lidar (``OBS_LIDAR``), semantic vector (``OBS_SEMANTIC``) and goal
+    ``[bearing, distance]`` (``OBS_GOAL``), and the
+    :class:`~bcnav_pipeline.features.StateStack` stacks of the m latest frames
+    (``OBS_*_STACK``); row b equals ``stacked_columns(stack_b.push(state_b))``. The tensors
+    are views of numpy buffers updated in place, so a tick makes no new tensors, and only the
+    columns in ``keys`` (a processor's ``input_keys``; empty: all) are kept.
     """
 
     def __init__(self, m: int, num_beams: int, bearing_bins: int,
                  keys: tuple[str, ...] = ()) -> None:
-        import torch
-
         if m < 1:
             raise ValueError("stack size m must be >= 1")
         self.num_beams = num_beams
@@ -207,41 +217,55 @@ class ControlFrames:
             OBS_BEARING_STACK: (m, bearing_bins), OBS_DISTANCE_STACK: (m,),
         }
         wanted = [k for k in shapes if k in keys] or list(shapes)
-        self._buffers = {k: np.zeros((1, *shapes[k]), dtype=np.float32) for k in wanted}
-        self.columns = {k: torch.from_numpy(b) for k, b in self._buffers.items()}
-        self._needs_goal = any(k in self._buffers for k in
+        self._shapes = {k: shapes[k] for k in wanted}
+        self._needs_goal = any(k in self._shapes for k in
                                (OBS_GOAL, OBS_BEARING_STACK, OBS_DISTANCE_STACK))
-        self.needs_semantic = any(k in self._buffers for k in (OBS_SEMANTIC, OBS_SEMANTIC_STACK))
+        self.needs_semantic = any(k in self._shapes for k in (OBS_SEMANTIC, OBS_SEMANTIC_STACK))
+        self.reset(1)
 
-    def reset(self) -> None:
-        """Zero every frame (start of a trial)."""
-        for buffer in self._buffers.values():
-            buffer.fill(0.0)
+    def reset(self, batch_size: int = 1) -> None:
+        """``batch_size`` rows, every frame zero (start of the trials)."""
+        self._adopt({k: np.zeros((batch_size, *shape), dtype=np.float32)
+                     for k, shape in self._shapes.items()})
 
-    def push(self, lidar_m: np.ndarray, semantic: np.ndarray | None, pose: np.ndarray,
+    def keep(self, rows: np.ndarray) -> None:
+        """Keep the rows at the indices ``rows``, in that order."""
+        self._adopt({k: np.ascontiguousarray(b[np.asarray(rows, dtype=np.int64)])
+                     for k, b in self._buffers.items()})
+
+    def _adopt(self, buffers: dict[str, np.ndarray]) -> None:
+        import torch
+
+        self._buffers = buffers
+        self.columns = {k: torch.from_numpy(b) for k, b in buffers.items()}
+
+    def push(self, lidar_m: np.ndarray, semantic: np.ndarray | None, poses: np.ndarray,
              goal_xy: np.ndarray) -> dict[str, Any]:
-        """Add the newest frame (stack slot 0; the oldest drops out) and return the columns.
+        """Add each row's newest frame (stack slot 0; the oldest drops out) and return the
+        columns: ``lidar_m`` and ``semantic`` ``(B, num_beams)``, ``poses`` ``(B, 3)``.
         ``semantic`` may be None when no kept column reads it (:attr:`needs_semantic`)."""
+        batch = len(next(iter(self._buffers.values())))
         if semantic is None and self.needs_semantic:
             raise ValueError("this policy reads the semantic vector, but the scan has none")
-        if np.shape(lidar_m) != (self.num_beams,) or (
-                semantic is not None and np.shape(semantic) != (self.num_beams,)):
-            raise ValueError(f"expected lidar and semantic of shape ({self.num_beams},), got "
+        expected = (batch, self.num_beams)
+        if np.shape(lidar_m) != expected or (semantic is not None and np.shape(semantic) != expected):
+            raise ValueError(f"expected lidar and semantic of shape {expected}, got "
                              f"{np.shape(lidar_m)} and {np.shape(semantic)}")
         current = {OBS_LIDAR: lidar_m, OBS_SEMANTIC: semantic,
                    OBS_LIDAR_STACK: lidar_m, OBS_SEMANTIC_STACK: semantic}
         if self._needs_goal:
-            bearing, distance = goal_features(pose, goal_xy)
-            current[OBS_GOAL] = (bearing, distance)
-            current[OBS_DISTANCE_STACK] = distance
+            goals = np.array([goal_features(pose, goal_xy) for pose in poses]).reshape(batch, 2)
+            current[OBS_GOAL] = goals
+            current[OBS_DISTANCE_STACK] = goals[:, 1]
             if OBS_BEARING_STACK in self._buffers:
-                current[OBS_BEARING_STACK] = encode_bearing(bearing, self.bearing_bins)
+                current[OBS_BEARING_STACK] = np.stack(
+                    [encode_bearing(bearing, self.bearing_bins) for bearing in goals[:, 0]])
         for key, buffer in self._buffers.items():
             if key in _STACKS:
-                buffer[0, 1:] = buffer[0, :-1]  # numpy copies overlapping slices safely
-                buffer[0, 0] = current[key]
+                buffer[:, 1:] = buffer[:, :-1]  # numpy copies overlapping slices safely
+                buffer[:, 0] = current[key]
             else:
-                buffer[0] = current[key]
+                buffer[:] = current[key]
         return self.columns
 
 

@@ -3,7 +3,7 @@
 Waypoint methods (``bc`` and its variants, ``planner``): at each decision, scan (with the
 trial's sensor noise), push the state on the m=2 stack, choose a waypoint class, and let the DWA
 local planner drive to it (:func:`run_waypoint_trial`). End-to-end baselines send ``(v, omega)``
-every control tick (:func:`run_velocity_trial`). Success: within ``success_radius_m`` of the
+every control tick, the trials of a job in lockstep (:func:`run_velocity_trials`). Success: within ``success_radius_m`` of the
 goal. Failure: a collision, or more than ``max_decisions`` decisions; the baselines get the same
 simulated time, ``max_decisions * decision_time_s``.
 
@@ -185,45 +185,84 @@ def run_waypoint_trial(
     )
 
 
-def run_velocity_trial(
+def run_velocity_trials(
     sim: Any,
     controller: VelocityController,
-    start: tuple[float, float, float],
+    starts: list[tuple[float, float, float]],
     goal_xy: np.ndarray,
     settings: RolloutSettings,
-    noise_rng: np.random.Generator,
-) -> TrialOutcome:
-    """A trial of an end-to-end baseline: one command per control tick until success,
-    collision or the simulated-time budget. A controller whose ``needs_semantic`` is False
-    (Pfeiffer reads lidar and goal only) gets lidar-only scans: the same lidar, a quarter of
-    the rays."""
+    noise_rngs: list[np.random.Generator],
+) -> list[TrialOutcome]:
+    """Trials of an end-to-end baseline towards one goal, in lockstep: at every control tick
+    each running trial is scanned (with its own noise stream), the controller commands all of
+    them in one batch, and each moves one step; a trial stops at success, collision or the
+    simulated-time budget. One simulator serves every trial (it takes each one's pose in
+    turn), so a batch of more than one trial needs the kinematic motion model, whose pose is
+    its whole state. A controller whose ``needs_semantic`` is False (Pfeiffer reads lidar
+    and goal only) gets lidar-only scans: the same lidar, a quarter of the rays."""
+    if len(starts) != len(noise_rngs):
+        raise ValueError("one noise stream per start")
+    if len(starts) > 1 and sim.kinematic_model() is None:
+        raise ValueError("lockstep trials need the kinematic motion model (one trial at a time otherwise)")
     goal = np.asarray(goal_xy, dtype=np.float64)
     semantic = bool(getattr(controller, "needs_semantic", True))
-    sim.set_pose(*start)
-    pose = _pose(sim)
-    poses, commands = [pose.copy()], []
-    controller.reset()
+    poses, histories = [], []
+    for start in starts:
+        sim.set_pose(*start)
+        poses.append(_pose(sim))
+        histories.append([poses[-1].copy()])
+    commands: list[list[tuple[float, float]]] = [[] for _ in starts]
+    collided = [False] * len(starts)
+    running = list(range(len(starts)))
+    controller.reset(len(running))
+    current = len(starts) - 1  # the trial whose pose the simulator holds
+
+    def hold(trial: int) -> None:
+        nonlocal current
+        if trial != current:
+            sim.adopt_pose(poses[trial])
+            current = trial
+
+    def at_goal(pose: np.ndarray) -> bool:
+        return math.hypot(goal[0] - pose[0], goal[1] - pose[1]) <= settings.success_radius_m
+
+    def go_on_with(still: list[int]) -> None:
+        nonlocal running
+        if len(still) != len(running):
+            controller.keep(np.array([running.index(trial) for trial in still], dtype=np.int64))
+            running = still
+
     max_ticks = math.ceil(settings.time_budget_s / settings.control_dt_s - 1e-9)
-    collided = False
     for _ in range(max_ticks):
-        if math.hypot(goal[0] - pose[0], goal[1] - pose[1]) <= settings.success_radius_m:
+        go_on_with([trial for trial in running if not at_goal(poses[trial])])
+        if not running:
             break
-        scan = sim.scan(lidar_noise_std_m=settings.lidar_noise_std_m, rng=noise_rng,
-                        semantic=semantic)
-        v, w = controller.command(scan.lidar_m, scan.semantic, pose, goal)
-        result = sim.step(v, w)
-        pose = np.array(result.pose, dtype=np.float64)  # a copy: poses never alias the sim's
-        poses.append(pose)
-        commands.append((v, w))
-        if result.collided:
-            collided = True
-            break
-    success = not collided and math.hypot(goal[0] - pose[0], goal[1] - pose[1]) <= \
-        settings.success_radius_m
-    time_s = round(len(commands) * settings.control_dt_s, 9)
-    return TrialOutcome(
-        success=success, collided=collided, timed_out=not success and not collided,
-        decision_steps=math.ceil(time_s / settings.decision_time_s - 1e-9),
-        time_s=time_s, poses=np.asarray(poses),
-        commands=np.asarray(commands, dtype=np.float64).reshape(-1, 2),
-    )
+        scans = []
+        for trial in running:
+            hold(trial)
+            scans.append(sim.scan(lidar_noise_std_m=settings.lidar_noise_std_m,
+                                  rng=noise_rngs[trial], semantic=semantic))
+        out = controller.commands(
+            np.stack([scan.lidar_m for scan in scans]),
+            np.stack([scan.semantic for scan in scans]) if semantic else None,
+            np.stack([poses[trial] for trial in running]), goal)
+        for trial, (v, w) in zip(running, out.tolist(), strict=True):
+            hold(trial)
+            result = sim.step(v, w)
+            poses[trial] = np.array(result.pose, dtype=np.float64)  # a copy: never the sim's
+            histories[trial].append(poses[trial])
+            commands[trial].append((v, w))
+            collided[trial] = bool(result.collided)
+        go_on_with([trial for trial in running if not collided[trial]])
+    outcomes = []
+    for trial in range(len(starts)):
+        success = not collided[trial] and at_goal(poses[trial])
+        time_s = round(len(commands[trial]) * settings.control_dt_s, 9)
+        outcomes.append(TrialOutcome(
+            success=success, collided=collided[trial],
+            timed_out=not success and not collided[trial],
+            decision_steps=math.ceil(time_s / settings.decision_time_s - 1e-9),
+            time_s=time_s, poses=np.asarray(histories[trial]),
+            commands=np.asarray(commands[trial], dtype=np.float64).reshape(-1, 2),
+        ))
+    return outcomes

@@ -25,7 +25,7 @@ from bcnav_pipeline.evaluation.plan import EvalJob
 from bcnav_pipeline.evaluation.rollout import (
     RolloutSettings,
     jittered_start,
-    run_velocity_trial,
+    run_velocity_trials,
     run_waypoint_trial,
     trial_rngs,
 )
@@ -106,16 +106,23 @@ def _run_job(job: EvalJob) -> list[TrialRollout]:
     reference = np.asarray(job.reference_xy) if job.reference_xy is not None else None
     passed = [] if reference is None else clearance.passed_groups(
         reference, clearance.target_groups(world, params.sim.robot.width_m))
-    out = []
+    goal = np.asarray(task.goal_xy_m, dtype=np.float64)
+    starts, noise_rngs = [], []
     for k in job.trials:
         start_rng, noise_rng = trial_rngs(params.evaluate.seed, job.world, job.task_id, k)
-        start = jittered_start(task, params.evaluate, start_rng,
-                               lambda pose: stack.local_planner.is_pose_free(pose))
-        goal = np.asarray(task.goal_xy_m, dtype=np.float64)
-        if job.method in methods.END_TO_END:
-            outcome = run_velocity_trial(sim, controller, start, goal, settings, noise_rng)
-        else:
-            outcome = run_waypoint_trial(sim, stack, chooser, start, goal, settings, noise_rng)
+        starts.append(jittered_start(task, params.evaluate, start_rng,
+                                     lambda pose: stack.local_planner.is_pose_free(pose)))
+        noise_rngs.append(noise_rng)
+    if job.method in methods.END_TO_END:
+        lockstep = sim.kinematic_model() is not None  # else one trial at a time
+        batches = [slice(None)] if lockstep else [slice(i, i + 1) for i in range(len(starts))]
+        outcomes = [outcome for batch in batches for outcome in run_velocity_trials(
+            sim, controller, starts[batch], goal, settings, noise_rngs[batch])]
+    else:
+        outcomes = [run_waypoint_trial(sim, stack, chooser, start, goal, settings, noise_rng)
+                    for start, noise_rng in zip(starts, noise_rngs, strict=True)]
+    out = []
+    for k, start, outcome in zip(job.trials, starts, outcomes, strict=True):
         clear = clearance.path_clearance(world, outcome.poses[:, :2])
         n_passed, n_same = clearance.same_side_counts(outcome.poses[:, :2], passed)
         inv = math.nan

@@ -40,11 +40,36 @@ class Constant:
     def __init__(self, v: float, w: float) -> None:
         self.v, self.w = v, w
 
-    def reset(self) -> None:
+    def reset(self, batch_size: int = 1) -> None:
         pass
 
-    def command(self, lidar_m, semantic, pose, goal_xy):
-        return self.v, self.w
+    def keep(self, rows) -> None:
+        pass
+
+    def commands(self, lidar_m, semantic, poses, goal_xy):
+        return np.tile([self.v, self.w], (len(poses), 1))
+
+
+class SteerFromScan:
+    """A controller that reads each row's scan and pose: turns away from the nearer side and
+    slows near obstacles, so trials of one job part ways and end differently. Rows never mix."""
+
+    needs_semantic = True
+
+    def reset(self, batch_size: int = 1) -> None:
+        self.batch_sizes = [batch_size]
+
+    def keep(self, rows) -> None:
+        self.batch_sizes.append(len(rows))
+
+    def commands(self, lidar_m, semantic, poses, goal_xy):
+        left, right = lidar_m[:, 1:18].min(axis=1), lidar_m[:, 54:71].min(axis=1)
+        bearing = np.arctan2(goal_xy[1] - poses[:, 1], goal_xy[0] - poses[:, 0]) - poses[:, 2]
+        bearing = np.arctan2(np.sin(bearing), np.cos(bearing))
+        w = np.clip(1.5 * bearing + 0.6 * (left < right) - 0.6 * (right < left) + 0.3 * semantic.mean(axis=1),
+                    -1.5, 1.5)
+        v = np.clip(0.35 * np.minimum(left, right), 0.1, 1.0)
+        return np.stack([v, w], axis=1).astype(np.float64)
 
 
 SETTINGS = rollout.RolloutSettings.from_params(PARAMS)
@@ -73,8 +98,8 @@ def test_velocity_trial_budget_is_simulated_time(world, sim) -> None:
     task = world.tasks["eval_0"]
     start = (*task.start_xy_m, 0.0)
     _, noise = rollout.trial_rngs(0, world.name, "eval_0", 0)
-    out = rollout.run_velocity_trial(sim, Constant(0.0, 0.0), start, np.array(task.goal_xy_m),
-                               SETTINGS, noise)
+    [out] = rollout.run_velocity_trials(sim, Constant(0.0, 0.0), [start], np.array(task.goal_xy_m),
+                                        SETTINGS, [noise])
     assert SETTINGS.time_budget_s == 12.0
     assert out.timed_out and not out.success and not out.collided
     assert out.time_s == pytest.approx(12.0)
@@ -86,8 +111,8 @@ def test_velocity_trial_collision_ends_the_trial(world, sim) -> None:
     task = world.tasks["eval_0"]
     start = (*task.start_xy_m, math.pi)  # facing the west wall 1.5 m away
     _, noise = rollout.trial_rngs(0, world.name, "eval_0", 0)
-    out = rollout.run_velocity_trial(sim, Constant(1.0, 0.0), start, np.array(task.goal_xy_m),
-                               SETTINGS, noise)
+    [out] = rollout.run_velocity_trials(sim, Constant(1.0, 0.0), [start], np.array(task.goal_xy_m),
+                                        SETTINGS, [noise])
     assert out.collided and not out.success and not out.timed_out
     assert out.time_s < 2.0
     assert out.decision_steps == 1
@@ -101,9 +126,9 @@ class Recorder(Constant):
         self.needs_semantic = needs_semantic
         self.seen: list[tuple[np.ndarray, np.ndarray | None]] = []
 
-    def command(self, lidar_m, semantic, pose, goal_xy):
-        self.seen.append((lidar_m, semantic))
-        return self.v, self.w
+    def commands(self, lidar_m, semantic, poses, goal_xy):
+        self.seen.append((lidar_m[0], None if semantic is None else semantic[0]))
+        return super().commands(lidar_m, semantic, poses, goal_xy)
 
 
 def test_velocity_trial_scans_lidar_only_for_controllers_without_semantic(world, sim) -> None:
@@ -113,13 +138,47 @@ def test_velocity_trial_scans_lidar_only_for_controllers_without_semantic(world,
     for needs in (True, False):
         _, noise = rollout.trial_rngs(0, world.name, "eval_0", 0)
         controller = Recorder(needs)
-        out = rollout.run_velocity_trial(sim, controller, start, np.array(task.goal_xy_m), SETTINGS, noise)
+        [out] = rollout.run_velocity_trials(sim, controller, [start], np.array(task.goal_xy_m),
+                                            SETTINGS, [noise])
         runs[needs] = (out, controller.seen)
     (full, full_seen), (lidar, lidar_seen) = runs[True], runs[False]
     np.testing.assert_array_equal(full.poses, lidar.poses)
     assert all(s is not None for _, s in full_seen) and all(s is None for _, s in lidar_seen)
     for (a, _), (b, _) in zip(full_seen, lidar_seen, strict=True):
         assert a.tobytes() == b.tobytes()  # same lidar, same noise draws
+
+
+def test_lockstep_velocity_trials_equal_trials_run_one_at_a_time(world, sim) -> None:
+    task = world.tasks["eval_0"]
+    goal = np.array(task.goal_xy_m)
+    starts, noise = [], []
+    for k in range(6):
+        start_rng, noise_rng = rollout.trial_rngs(0, world.name, "eval_0", k)
+        starts.append(rollout.jittered_start(task, PARAMS.evaluate, start_rng, lambda pose: True))
+        noise.append(noise_rng)
+    starts[4] = (*task.start_xy_m, math.pi)  # towards the west wall: collides early
+    starts[5] = (*task.goal_xy_m, 0.0)  # at the goal before the first tick
+    controller = SteerFromScan()
+    together = rollout.run_velocity_trials(sim, controller, starts, goal, SETTINGS, noise)
+    assert controller.batch_sizes[0] == 6 and len(controller.batch_sizes) > 2  # the batch shrank
+    alone = [rollout.run_velocity_trials(sim, SteerFromScan(), [start], goal, SETTINGS,
+                                         [rollout.trial_rngs(0, world.name, "eval_0", k)[1]])[0]
+             for k, start in enumerate(starts)]
+    for a, b in zip(together, alone, strict=True):
+        assert a.poses.tobytes() == b.poses.tobytes() and a.commands.tobytes() == b.commands.tobytes()
+        assert (a.success, a.collided, a.timed_out, a.time_s) == (b.success, b.collided, b.timed_out, b.time_s)
+    assert together[4].collided and together[5].success and len(together[5].commands) == 0
+    assert len({len(o.commands) for o in together}) > 2  # the trials ended at different ticks
+
+
+def test_lockstep_velocity_trials_need_the_kinematic_model(world) -> None:
+    params = Params.model_validate({"sim": {"motion_model": "dynamic"}})
+    task = world.tasks["eval_0"]
+    with Simulation(world, params.sim, seed=0) as dynamic:
+        with pytest.raises(ValueError, match="kinematic motion model"):
+            rollout.run_velocity_trials(dynamic, Constant(0.0, 0.0), [(*task.start_xy_m, 0.0)] * 2,
+                                        np.array(task.goal_xy_m), SETTINGS,
+                                        [np.random.default_rng(0), np.random.default_rng(1)])
 
 
 def test_waypoint_trial_planner_reaches_goal(world, sim, stack) -> None:
