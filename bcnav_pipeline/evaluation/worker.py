@@ -31,6 +31,7 @@ from bcnav_pipeline.evaluation.rollout import (
 )
 from bcnav_pipeline.evaluation.trials import TrialRecord
 from bcnav_pipeline.parallel.world_cache import world_runtime
+from bcnav_pipeline.torch_kernels import onednn_off
 from bcnav_pipeline.training.checkpoint import MODEL_FILE, load_checkpoint
 
 
@@ -65,18 +66,12 @@ def _policy(path: str) -> Any:
 
 @contextlib.contextmanager
 def _small_model_kernels() -> Iterator[None]:
-    """One torch thread (a worker per core), and oneDNN off while the job runs: for these
-    batch-of-one forwards its per-call set-up costs more than the arithmetic, and training
-    runs without it too (``training/loop.py``)."""
+    """One torch thread (a worker per core) and oneDNN off while the job runs, as in training."""
     import torch
 
     torch.set_num_threads(1)
-    previous = torch.backends.mkldnn.enabled
-    torch.backends.mkldnn.enabled = False
-    try:
+    with onednn_off():
         yield
-    finally:
-        torch.backends.mkldnn.enabled = previous
 
 
 def run_job(job: EvalJob) -> list[TrialRollout]:

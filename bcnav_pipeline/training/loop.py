@@ -16,17 +16,17 @@ these tiny convolutions (its per-call setup costs more than the arithmetic).
 
 from __future__ import annotations
 
-import contextlib
 import dataclasses
 import logging
 import time
-from collections.abc import Callable, Iterable, Iterator, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from typing import Protocol
 
 import torch
 from torch import nn
 
 from bcnav_pipeline.policies.hand_step import HandStep
+from bcnav_pipeline.torch_kernels import onednn_off
 
 logger = logging.getLogger(__name__)
 
@@ -88,17 +88,6 @@ class EpochRecord:
 
 MetricsFn = Callable[[torch.Tensor, torch.Tensor], dict[str, torch.Tensor]]
 EpochCallback = Callable[[EpochRecord, torch.optim.Optimizer], None]
-
-
-@contextlib.contextmanager
-def _onednn_off() -> Iterator[None]:
-    """oneDNN off for the loop (``torch.backends.mkldnn.flags`` would also warn about TF32)."""
-    previous = torch.backends.mkldnn.enabled
-    torch.backends.mkldnn.enabled = False
-    try:
-        yield
-    finally:
-        torch.backends.mkldnn.enabled = previous
 
 
 def epoch_seed(seed: int, epoch: int) -> int:
@@ -213,7 +202,7 @@ def fit(
     if optimizer is None:
         optimizer = make_optimizer(policy, settings.learning_rate)
     records: list[EpochRecord] = []
-    with _onednn_off():
+    with onednn_off():
         for epoch in range(start_epoch, settings.epochs):
             started = time.perf_counter()
             seed = epoch_seed(settings.seed, epoch)
