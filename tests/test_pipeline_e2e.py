@@ -182,6 +182,8 @@ def test_fresh_clone_dvc_repro_metrics_experiments_and_the_study(tmp_path):
     sub = repo.root / "stages/study/demos-2/stages"
     assert json.loads((sub / "pretrain/run.json").read_text())["units"]["computed"] == []
     assert json.loads((sub / "segment/run.json").read_text())["units"]["computed"] == ["simple/human", "urban/human"]
+    assert json.loads((sub / "ingest_human_demos/run.json").read_text())["units"] == {
+        "reused": ["simple/eval", "urban/eval"], "computed": ["simple/human", "urban/human"]}
     assert 'id="study-missing"' not in (repo.root / "reports/index.html").read_text()
     assert set(repo.json("reports/metrics.json")["study"]["simple"]["simple_train"]) == {"1", "2"}
     assert "study done" in study.stdout
