@@ -374,6 +374,7 @@ stages:
     - bcnav_pipeline/sim/sensors.py
     - bcnav_pipeline/sim/simulation.py
     - bcnav_pipeline/stages/pretrain.py
+    - bcnav_pipeline/torch_kernels.py
     - bcnav_pipeline/training/__init__.py
     - bcnav_pipeline/training/checkpoint.py
     - bcnav_pipeline/training/data.py
@@ -486,6 +487,7 @@ stages:
     - bcnav_pipeline/sim/sensors.py
     - bcnav_pipeline/sim/simulation.py
     - bcnav_pipeline/stages/finetune.py
+    - bcnav_pipeline/torch_kernels.py
     - bcnav_pipeline/training/__init__.py
     - bcnav_pipeline/training/checkpoint.py
     - bcnav_pipeline/training/data.py
@@ -616,6 +618,7 @@ stages:
     - bcnav_pipeline/sim/sensors.py
     - bcnav_pipeline/sim/simulation.py
     - bcnav_pipeline/stages/evaluate.py
+    - bcnav_pipeline/torch_kernels.py
     - bcnav_pipeline/training/__init__.py
     - bcnav_pipeline/training/checkpoint.py
     - bcnav_pipeline/training/data.py
