@@ -144,6 +144,7 @@ evaluate:
   - bc_pretrain_only
   - bc_human_only
   - bc_masked
+  - human_route
   decision_time_s: 4.0
   path_resample_points: 200
 report:

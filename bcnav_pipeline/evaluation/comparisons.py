@@ -11,7 +11,7 @@ Every test keeps its direction (:attr:`~bcnav_pipeline.evaluation.metrics.Compar
 +1 when bc's mean is the larger), so a row that beats bc is never shown as bc's win. These are
 per-trial tests: trials of one training seed are not independent draws of the training, so
 claims rest on the per-seed values (:mod:`~bcnav_pipeline.evaluation.claims`). The human
-reference row is never tested. Pure pandas, no I/O.
+reference rows (:data:`~bcnav_pipeline.evaluation.methods.UNTESTED`) are never tested. Pure pandas, no I/O.
 """
 
 from __future__ import annotations
@@ -48,7 +48,7 @@ def trial_values(rows: pd.DataFrame, metric: str) -> np.ndarray:
 def compare_world(world_trials: pd.DataFrame, *, alpha: float = 0.05,
                   reference: str = methods.PROPOSED) -> list[dict]:
     """The tests (module docstring) of one world's trials, one dict per test."""
-    present = set(world_trials["method"]) - {methods.HUMAN}
+    present = set(world_trials["method"]) - methods.UNTESTED
     if reference not in present:
         return []
     out: list[dict] = []

@@ -1,7 +1,7 @@
 """What each method does at its decision points, behind two small interfaces.
 
 * :class:`WaypointChooser` (``bc``, ``bc_pretrain_only``, ``bc_human_only``, ``bc_masked``,
-  ``planner``): at each decision, the stacked state and the pose -> a waypoint class; the local
+  ``planner``, ``human_route``): at each decision, the stacked state and the pose -> a waypoint class; the local
   planner then drives there.
 * :class:`VelocityController` (``bojarski``, ``pfeiffer``): at each control tick, the scan and
   the goal -> ``(v [m/s], omega [rad/s])``; they replace the local planner.
@@ -137,12 +137,17 @@ class PolicyChooser:
 
 class PlannerChooser:
     """The classical stack alone (reference row): the planner demonstrator's choice (paper
-    §3.4.1): first global-plan point ``lookahead_m`` ahead, nearest free waypoint class."""
+    §3.4.1): first global-plan point ``lookahead_m`` ahead, nearest free waypoint class.
 
-    def __init__(self, stack: NavStack, nav: NavParams, actions: ActionParams) -> None:
+    With ``route_xy_m`` (a path (T, 2)), that fixed route stands in for the global plan: the
+    ``human_route`` reference follows the average held-out human demonstration this way."""
+
+    def __init__(self, stack: NavStack, nav: NavParams, actions: ActionParams,
+                 route_xy_m: np.ndarray | None = None) -> None:
         self.stack = stack
         self.nav = nav
         self.actions = actions
+        self.route_xy_m = None if route_xy_m is None else np.asarray(route_xy_m, np.float64)
 
     def reset(self) -> None:
         pass
@@ -150,10 +155,13 @@ class PlannerChooser:
     def choose(self, stacked: StackedState, pose: np.ndarray, goal_xy: np.ndarray) -> int:
         from bcnav_pipeline.demos.planner import choose_class
 
-        try:
-            path = self.stack.global_planner.plan(pose[:2], goal_xy)
-        except NoPathError:
-            return self.actions.num_waypoints // 2
+        if self.route_xy_m is not None:
+            path = self.route_xy_m
+        else:
+            try:
+                path = self.stack.global_planner.plan(pose[:2], goal_xy)
+            except NoPathError:
+                return self.actions.num_waypoints // 2
         subgoal = lookahead_point(path, pose[:2], self.nav.lookahead_m)
         cls, _ = choose_class(self.stack, pose, subgoal, self.actions)
         return cls

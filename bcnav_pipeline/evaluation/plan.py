@@ -2,8 +2,9 @@
 and chunk of trial indices, as plain picklable data (:class:`EvalJob`), grouped into units of
 reuse (:class:`EvalUnit`: one per suite, method and training seed).
 
-A method's checkpoint comes from :data:`CHECKPOINT_OF`; the planner needs none and runs once,
-whatever ``train.seeds`` is: one unit with no seed, whose rows carry :data:`UNTRAINED_SEED`.
+A method's checkpoint comes from :data:`CHECKPOINT_OF`; the planner and the human route need
+none and run once, whatever ``train.seeds`` is: one unit with no seed, whose rows carry
+:data:`UNTRAINED_SEED`. The human route has no job on a task without held-out demonstrations.
 Every trial seeds itself from (evaluation seed, world, task, trial index) alone
 (:func:`~bcnav_pipeline.evaluation.rollout.trial_rngs`), so a unit's results do not depend on
 which other units the plan has. :func:`job_costs` ranks the jobs for a pool (longest first).
@@ -33,6 +34,7 @@ CHECKPOINT_OF: dict[str, tuple[str, str] | None] = {
     methods.BOJARSKI: ("finetune", "bojarski"),
     methods.PFEIFFER: ("finetune", "pfeiffer"),
     methods.PLANNER: None,
+    methods.HUMAN_ROUTE: None,
 }
 
 #: Trials per job: small enough to balance the pool, large enough to amortise the job.
@@ -170,6 +172,8 @@ def plan_jobs(
                 ref_t = tuple(map(tuple, np.asarray(ref, float).tolist())) if ref is not None \
                     else None
                 for unit in of_suite:
+                    if unit.method == methods.HUMAN_ROUTE and ref_t is None:
+                        continue
                     ckpt = None if unit.checkpoint is None \
                         else str(resolve_checkpoint(unit.checkpoint))
                     jobs += [EvalJob(

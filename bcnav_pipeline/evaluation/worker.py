@@ -87,8 +87,13 @@ def _run_job(job: EvalJob) -> list[TrialRollout]:
     world = sim.world
     task = world.tasks[job.task_id]
     settings = RolloutSettings.from_params(params)
+    reference = np.asarray(job.reference_xy) if job.reference_xy is not None else None
     if job.method == methods.PLANNER:
         chooser: Any = controllers.PlannerChooser(stack, params.nav, params.actions)
+    elif job.method == methods.HUMAN_ROUTE:
+        assert reference is not None  # plan_jobs gives it no job on a task without demos
+        chooser = controllers.PlannerChooser(stack, params.nav, params.actions,
+                                             route_xy_m=reference)
     elif job.method in methods.END_TO_END:
         assert job.checkpoint is not None
         controller = controllers.PolicyVelocityController(_policy(job.checkpoint),
@@ -98,7 +103,6 @@ def _run_job(job: EvalJob) -> list[TrialRollout]:
         assert job.checkpoint is not None
         chooser = controllers.PolicyChooser(_policy(job.checkpoint), stack, params.actions,
                                   masked=job.method == methods.BC_MASKED)
-    reference = np.asarray(job.reference_xy) if job.reference_xy is not None else None
     passed = [] if reference is None else clearance.passed_groups(
         reference, clearance.target_groups(world, params.sim.robot.width_m))
     goal = np.asarray(task.goal_xy_m, dtype=np.float64)

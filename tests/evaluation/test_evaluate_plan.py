@@ -3,6 +3,8 @@ unique, end-to-end baselines submitted first."""
 
 from __future__ import annotations
 
+import numpy as np
+
 from bcnav_pipeline.config import Params
 from bcnav_pipeline.evaluation.plan import EvalJob, job_costs, plan_jobs
 from bcnav_pipeline.parallel import longest_first
@@ -47,3 +49,18 @@ def test_every_job_of_a_plan_has_its_own_key() -> None:
     jobs = plan_jobs(params, {}, lambda rel: "/abs/" + rel, trials_per_job=10)
     assert len({job.key for job in jobs}) == len(jobs)
     assert jobs[1].key == "simple/simple_train/eval_1/bc/seed-0/trials-10-19"
+
+
+def test_the_human_route_runs_once_on_the_tasks_with_held_out_demos() -> None:
+    params = Params.model_validate({
+        "suites": {"simple": {"train_world": "simple_train", "test_world": "simple_test"}},
+        "train": {"methods": ["bc"], "seeds": [0, 1]},
+        "evaluate": {"methods": ["bc", "human_route"], "trials_per_task": 10},
+    })
+    route = np.array([[0.0, 0.0], [1.0, 0.0]])
+    jobs = plan_jobs(params, {("simple_train", "eval_1"): route}, lambda rel: "/abs/" + rel)
+    routes = [j for j in jobs if j.method == "human_route"]
+    assert [(j.world, j.task_id, j.seed, j.checkpoint) for j in routes] == [
+        ("simple_train", "eval_1", 0, None)]
+    assert np.array_equal(np.asarray(routes[0].reference_xy), route)
+    assert len([j for j in jobs if j.method == "bc"]) == 6 * 2

@@ -250,3 +250,29 @@ def test_bc_masked_boxed_in_falls_back_to_the_clearest_waypoint(world, stack) ->
     assert not any(masked.admissible(c, pose) for c in range(9))
     chosen = masked.choose(StateStack().current(), pose, np.zeros(2))
     assert 0 <= chosen < 9 and masked.fallback_choices == 1 and masked.masked_choices == 0
+
+
+def test_the_human_route_chooser_follows_the_route_not_the_plan(world, sim, stack) -> None:
+    from eval_factories import synthetic_demos
+
+    from bcnav_pipeline.evaluation import clearance
+    from bcnav_pipeline.evaluation.metrics import average_demonstration, trajectory_inverse_mhd
+
+    task = world.tasks["eval_0"]
+    route = average_demonstration(synthetic_demos(world, "eval_0"), 200)  # bulges 2.5 m north
+    params = Params.model_validate({"evaluate": {"max_decisions": 20}})
+    settings = rollout.RolloutSettings.from_params(params)
+    paths = {}
+    for name, route_xy_m in (("planner", None), ("human_route", route)):
+        chooser = controllers.PlannerChooser(stack, params.nav, params.actions,
+                                             route_xy_m=route_xy_m)
+        _, noise = rollout.trial_rngs(0, world.name, "eval_0", 0)
+        out = rollout.run_waypoint_trial(sim, stack, chooser, (*task.start_xy_m, 0.0),
+                                         np.array(task.goal_xy_m), settings, noise)
+        assert out.success, name
+        paths[name] = out.poses[:, :2]
+    assert paths["human_route"][:, 1].max() > 7.5 > paths["planner"][:, 1].max() + 0.5
+    assert (trajectory_inverse_mhd(paths["human_route"], route, 200)
+            > 2 * trajectory_inverse_mhd(paths["planner"], route, 200))
+    assert (clearance.path_clearance(world, paths["human_route"]).target_m
+            > clearance.path_clearance(world, paths["planner"]).target_m + 0.5)

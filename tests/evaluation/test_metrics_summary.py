@@ -114,3 +114,13 @@ def test_validate_trials_errors(table) -> None:
     bad.loc[0, "world_role"] = "eval"
     with pytest.raises(ValueError, match="world_role must be one of"):
         validate_trials(bad)
+
+
+def test_the_human_route_reference_is_never_tested(table) -> None:
+    import pandas as pd
+
+    route = trials_frame([_rec("human_route", True, 9.0, trial=k, target=1.9) for k in range(4)])
+    with_route = summarize_trials(pd.concat([table, route], ignore_index=True))
+    assert "human_route" not in set(with_route.comparisons["other"])
+    pd.testing.assert_frame_equal(with_route.comparisons, summarize_trials(table).comparisons)
+    assert "human_route" in set(with_route.methods["method"])
