@@ -17,7 +17,7 @@ from bcnav_pipeline.pipeline import Registry, run_stage
 from bcnav_pipeline.project import open_project
 from bcnav_pipeline.stages import evaluate, report
 
-METHODS = ["bc", "bojarski", "pfeiffer", "planner", "bc_pretrain_only", "bc_masked"]
+METHODS = ["bc", "bojarski", "pfeiffer", "planner", "bc_pretrain_only", "bc_masked", "human_route"]
 
 
 def _make_project(tmp_path, monkeypatch, workers: int = 1, methods=METHODS):
