@@ -10,8 +10,8 @@ families, Bonferroni-corrected within each family (alpha / number of methods in 
 Every test keeps its direction (:attr:`~bcnav_pipeline.evaluation.metrics.Comparison.direction`:
 +1 when bc's mean is the larger), so a row that beats bc is never shown as bc's win. These are
 per-trial tests: trials of one training seed are not independent draws of the training, so
-claims rest on the per-seed values (:mod:`~bcnav_pipeline.evaluation.claims`). The human
-reference rows (:data:`~bcnav_pipeline.evaluation.methods.UNTESTED`) are never tested. Pure pandas, no I/O.
+claims rest on the per-seed values (:mod:`~bcnav_pipeline.evaluation.claims`). The reference
+rows (:data:`~bcnav_pipeline.evaluation.methods.UNTESTED`) are never tested. Pure pandas, no I/O.
 """
 
 from __future__ import annotations

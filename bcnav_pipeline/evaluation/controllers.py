@@ -1,8 +1,8 @@
 """What each method does at its decision points, behind two small interfaces.
 
 * :class:`WaypointChooser` (``bc``, ``bc_pretrain_only``, ``bc_human_only``, ``bc_masked``,
-  ``planner``, ``human_route``): at each decision, the stacked state and the pose -> a waypoint class; the local
-  planner then drives there.
+  ``planner``, ``human_route``): at each decision, the stacked state and the pose -> a waypoint
+  class; the local planner then drives there.
 * :class:`VelocityController` (``bojarski``, ``pfeiffer``): at each control tick, the scan and
   the goal -> ``(v [m/s], omega [rad/s])``; they replace the local planner.
 
