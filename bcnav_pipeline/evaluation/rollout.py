@@ -1,11 +1,12 @@
 """One evaluation trial in the simulator (paper §4.1, §4.3).
 
-Waypoint methods (``bc`` and its variants, ``planner``): at each decision, scan (with the
-trial's sensor noise), push the state on the m=2 stack, choose a waypoint class, and let the DWA
-local planner drive to it (:func:`run_waypoint_trial`). End-to-end baselines send ``(v, omega)``
-every control tick, the trials of a job in lockstep (:func:`run_velocity_trials`). Success: within ``success_radius_m`` of the
-goal. Failure: a collision, or more than ``max_decisions`` decisions; the baselines get the same
-simulated time, ``max_decisions * decision_time_s``.
+Waypoint methods (``bc`` and its variants, ``planner``, ``human_route``): at each decision,
+scan (with the trial's sensor noise), push the state on the m=2 stack, choose a waypoint class,
+and let the DWA local planner drive to it (:func:`run_waypoint_trial`). End-to-end baselines
+send ``(v, omega)`` every control tick, the trials of a job in lockstep
+(:func:`run_velocity_trials`). Success: within ``success_radius_m`` of the goal. Failure: a
+collision, or more than ``max_decisions`` decisions; the baselines get the same simulated time,
+``max_decisions * decision_time_s``.
 
 Seeding (:func:`trial_rngs`): the start jitter and the sensor-noise stream of trial k depend only
 on (evaluation seed, world, task, k), never on the method, so every method faces the same

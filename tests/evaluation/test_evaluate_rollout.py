@@ -166,7 +166,8 @@ def test_lockstep_velocity_trials_equal_trials_run_one_at_a_time(world, sim) -> 
              for k, start in enumerate(starts)]
     for a, b in zip(together, alone, strict=True):
         assert a.poses.tobytes() == b.poses.tobytes() and a.commands.tobytes() == b.commands.tobytes()
-        assert (a.success, a.collided, a.timed_out, a.time_s) == (b.success, b.collided, b.timed_out, b.time_s)
+        assert ((a.success, a.collided, a.timed_out, a.time_s)
+                == (b.success, b.collided, b.timed_out, b.time_s))
     assert together[4].collided and together[5].success and len(together[5].commands) == 0
     assert len({len(o.commands) for o in together}) > 2  # the trials ended at different ticks
 
