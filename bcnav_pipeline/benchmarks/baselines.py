@@ -13,7 +13,6 @@ Usage::
   as many trials per job as the evaluate stage's) in one warm process: wall time per control
   tick, ticks/s,
   and CPU time per tick (what one idle core would give, on a machine shared with other work).
-  At paper scale the two baselines take ~680k ticks, so 0.1 ms per tick is ~1 CPU-min.
 * ``scan``: :meth:`Simulation.scan` with the evaluation's lidar noise at random spawn poses:
   scans/s, and one scan's cost split into ``rayTestBatch`` and the Python around it
   (moving the sensor frame and :class:`~bcnav_pipeline.sim.sensors.RayCaster`'s readout).

@@ -42,7 +42,7 @@ class GlobalPlannerParams(Section):
 
     resolution_m: float = Field(
         0.1, gt=0, le=1.0, description="Planning-grid cell size [m], coarser than the costmap "
-        "for speed (62x31 m world at 0.1 m: ~15-25 ms per new goal, ~0.1 ms per re-plan)."
+        "for speed (`bcnav bench nav --only plan` times it)."
     )
     cost_weight: float = Field(
         3.0, ge=0, description="Edge cost = length * (1 + cost_weight * cost/252) [-]."
