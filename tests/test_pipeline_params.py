@@ -71,6 +71,17 @@ def test_out_of_range_names_key_and_file(tmp_path):
         load_params([bad])
 
 
+@pytest.mark.parametrize("key", ["sim.control_rate_hz", "sim.robot.length_m", "evaluate.start_jitter_m"])
+@pytest.mark.parametrize("value", [".nan", ".inf", "-.inf"])
+def test_non_finite_numbers_name_key_and_file(tmp_path, key, value):
+    section, *middle, leaf = key.split(".")
+    text = f"{section}:\n" + "".join(f"{'  ' * (i + 1)}{part}:\n" for i, part in enumerate(middle))
+    bad = write(tmp_path / "bad.yaml", text + f"{'  ' * (len(middle) + 1)}{leaf}: {value}\n")
+    with pytest.raises(ParamsError) as err:
+        load_params([REPO / "params.yaml", bad])
+    assert str(err.value) == f"{bad}: key {key!r}: Input should be a finite number"
+
+
 def test_unknown_section_in_params_yaml(tmp_path):
     bad = write(tmp_path / "params.yaml", "genrate:\n  seed: 1\n")
     with pytest.raises(ParamsError, match="unknown key 'genrate'"):

@@ -12,4 +12,4 @@ class ParamsError(ValueError):
 class Section(BaseModel):
     """A params section: unknown keys are errors, assignments are validated."""
 
-    model_config = ConfigDict(extra="forbid", validate_assignment=True)
+    model_config = ConfigDict(extra="forbid", validate_assignment=True, allow_inf_nan=False)
