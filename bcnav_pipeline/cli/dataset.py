@@ -186,7 +186,8 @@ def validate_command(
             fail(f"{folder}: not a LeRobot dataset (no {INFO_FILE})", EXIT_BAD_INPUT)
     problems = validate_dataset(folder, load_check=not no_load)
     if problems:
-        typer.echo(f"{folder}: INVALID ({len(problems)} problems)", err=True)
+        plural = "" if len(problems) == 1 else "s"
+        typer.echo(f"{folder}: INVALID ({len(problems)} problem{plural})", err=True)
         for problem in problems:
             typer.echo(f"  - {problem}", err=True)
         raise typer.Exit(EXIT_BAD_INPUT)

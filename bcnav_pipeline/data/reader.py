@@ -81,6 +81,14 @@ def read_provenance(root: Path) -> dict[str, Any]:
     return json.loads(path.read_text())
 
 
+def read_parquet(path: Path, columns: list[str] | None = None) -> pa.Table:
+    """One Parquet file as a table; a corrupt or truncated file is a ValueError naming it."""
+    try:
+        return pq.read_table(path, columns=columns)
+    except (pa.ArrowException, OSError) as exc:
+        raise ValueError(f"{path}: not a readable Parquet file: {exc}") from None
+
+
 def read_episode_records(root: Path) -> list[EpisodeRecord]:
     """The per-episode table in episode order, with bcnav metadata parsed (no frame data).
 
@@ -90,7 +98,7 @@ def read_episode_records(root: Path) -> list[EpisodeRecord]:
     files = episode_files(root)
     if not files:
         return []
-    table = pa.concat_tables([pq.read_table(p) for p in files], promote_options="default")
+    table = pa.concat_tables([read_parquet(p) for p in files], promote_options="default")
     rows = table.to_pylist()
     records = []
     for row in sorted(rows, key=lambda r: int(r["episode_index"])):
@@ -116,7 +124,7 @@ def read_frame_table(root: Path, columns: list[str] | None = None) -> pa.Table:
     files = data_files(root)
     if not files:
         raise ValueError(f"{root}: dataset has no data files under data/")
-    table = pa.concat_tables([pq.read_table(p, columns=columns) for p in files])
+    table = pa.concat_tables([read_parquet(p, columns) for p in files])
     if columns is None or "index" in columns:
         order = np.argsort(table.column("index").to_numpy(), kind="stable")
         if not np.array_equal(order, np.arange(len(order))):

@@ -10,6 +10,7 @@ import logging
 from pathlib import Path
 
 import numpy as np
+import pyarrow as pa
 import pyarrow.parquet as pq
 
 from .episode import LEROBOT_DEFAULT_KEYS
@@ -50,7 +51,10 @@ def validate_dataset(root: Path, load_check: bool = True) -> list[str]:
         return problems
 
     arrays = _check_columns(root, features, problems)
-    records = read_episode_records(root)
+    try:
+        records = read_episode_records(root)
+    except ValueError as exc:
+        return [*problems, str(exc)]
     _check_totals(info, arrays, records, problems)
     if arrays is not None:
         _check_indices(arrays, records, int(info["fps"]), problems)
@@ -102,14 +106,22 @@ def _check_info(info: dict, problems: list[str]) -> dict | None:
 
 def _check_columns(root: Path, features: dict, problems: list[str]) -> dict[str, np.ndarray] | None:
     columns: set[str] = set()
+    unreadable = False
     for path in data_files(root):
-        names = set(pq.read_schema(path).names)
         rel = path.relative_to(root)
+        try:
+            names = set(pq.read_schema(path).names)
+        except (pa.ArrowException, OSError) as exc:
+            problems.append(f"{rel}: not a readable Parquet file: {exc}")
+            unreadable = True
+            continue
         for key in sorted(set(features) - names):
             problems.append(f"{rel}: column {key!r} of the features is missing")
         for key in sorted(names - set(features)):
             problems.append(f"{rel}: column {key!r} is not in the features")
         columns |= names
+    if unreadable:
+        return None
     wanted = [k for k in features if k in columns]
     try:
         table = read_frame_table(root, columns=wanted if "index" in wanted else None)
@@ -179,7 +191,11 @@ def _check_tasks(root: Path, arrays: dict[str, np.ndarray], problems: list[str])
     if not path.is_file():
         problems.append(f"{TASKS_FILE}: missing")
         return
-    num_tasks = pq.read_metadata(path).num_rows
+    try:
+        num_tasks = pq.read_metadata(path).num_rows
+    except (pa.ArrowException, OSError) as exc:
+        problems.append(f"{TASKS_FILE}: not a readable Parquet file: {exc}")
+        return
     task_index = arrays["task_index"]
     if len(task_index) and (task_index.min() < 0 or task_index.max() >= num_tasks):
         problems.append(f"data/: task_index outside 0..{num_tasks - 1} of {TASKS_FILE}")

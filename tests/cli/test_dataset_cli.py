@@ -158,6 +158,20 @@ def test_validate_lists_every_reason_and_exits_2(tmp_path):
     )
 
 
+@pytest.mark.parametrize("part", ["data", "meta/episodes", "meta/tasks.parquet"])
+def test_validate_names_a_truncated_parquet_file(tmp_path, part):
+    root = make_dataset(tmp_path / "ds", "raw", num_episodes=2, num_frames=4)
+    broken = root / part if part.endswith(".parquet") else next((root / part).rglob("*.parquet"))
+    broken.write_bytes(broken.read_bytes()[:100])
+    problems = validate_dataset(root, load_check=False)
+    unreadable = [p for p in problems if "not a readable Parquet file" in p]
+    assert len(unreadable) == 1
+    assert broken.relative_to(root).as_posix() in unreadable[0]
+    result = run("validate", str(root), "--no-load")
+    assert result.exit_code == 2
+    assert unreadable[0] in result.output
+
+
 def test_validate_rejects_a_folder_that_is_not_a_dataset(tmp_path):
     result = run("validate", str(tmp_path))
     assert result.exit_code == 2
