@@ -13,7 +13,7 @@ I/O here: the caller loads checkpoints.
 from __future__ import annotations
 
 import math
-from typing import Any, Protocol
+from typing import TYPE_CHECKING, Any, Protocol
 
 import numpy as np
 
@@ -33,15 +33,26 @@ from bcnav_pipeline.nav.costmap import INSCRIBED
 from bcnav_pipeline.nav.global_planner import NoPathError, lookahead_point
 from bcnav_pipeline.nav.stack import NavStack
 
+if TYPE_CHECKING:
+    from bcnav_pipeline.policies.policy import Policy
+
 
 class WaypointChooser(Protocol):
+    """At each decision, a waypoint class. ``pushes_and_chooses``: whether it also offers
+    ``push_and_choose`` (the stack push and the choice in one compiled call)."""
+
+    @property
+    def pushes_and_chooses(self) -> bool: ...
     def reset(self) -> None: ...
     def choose(self, stacked: StackedState, pose: np.ndarray, goal_xy: np.ndarray) -> int: ...
 
 
 class VelocityController(Protocol):
-    """Commands for a batch of trials in lockstep, one row per trial."""
+    """Commands for a batch of trials in lockstep, one row per trial. ``needs_semantic``:
+    whether :meth:`commands` reads the semantic vector (else scans may skip its rays)."""
 
+    @property
+    def needs_semantic(self) -> bool: ...
     def reset(self, batch_size: int = 1) -> None: ...
     def keep(self, rows: np.ndarray) -> None: ...
     def commands(self, lidar_m: np.ndarray, semantic: np.ndarray | None, poses: np.ndarray,
@@ -68,8 +79,8 @@ class PolicyChooser:
     boxed in), the class whose waypoint pose has the largest footprint clearance, counted in
     ``fallback_choices``."""
 
-    def __init__(self, policy: Any, stack: NavStack, actions: ActionParams,
-                 masked: bool = False) -> None:
+    def __init__(self, policy: Policy, stack: NavStack, actions: ActionParams,
+                 masked: bool = False, compiled: bool = True) -> None:
         self.policy = policy
         self.stack = stack
         self.actions = actions
@@ -77,8 +88,12 @@ class PolicyChooser:
         self.masked_choices = 0
         self.fallback_choices = 0
         # the compiled one-state forward (a weight snapshot), when the policy has one
-        make_kernel = getattr(policy, "eval_kernel", None)
-        self._kernel = make_kernel() if make_kernel is not None else None
+        self._kernel = policy.eval_kernel() if compiled else None
+
+    @property
+    def compiled(self) -> bool:
+        """Whether scores come from the policy's compiled kernel (else its torch forward)."""
+        return self._kernel is not None
 
     def reset(self) -> None:
         pass
@@ -90,10 +105,8 @@ class PolicyChooser:
         import torch
 
         policy = self.policy
-        # a Policy's eval-mode forward without per-call mode switching; else any ``model``
-        forward = getattr(policy, "eval_forward", None) or policy.model
-        with torch.inference_mode():  # (~10-20 % cheaper than no_grad for this small model)
-            out = forward(*policy.processor.inputs(stacked_columns(stacked)))
+        with torch.inference_mode():
+            out = policy.eval_forward(*policy.processor.inputs(stacked_columns(stacked)))
         return out.reshape(-1).numpy()
 
     @property
@@ -142,6 +155,8 @@ class PlannerChooser:
     With ``route_xy_m`` (a path (T, 2)), that fixed route stands in for the global plan: the
     ``human_route`` reference follows the average held-out human demonstration this way."""
 
+    pushes_and_chooses = False
+
     def __init__(self, stack: NavStack, nav: NavParams, actions: ActionParams,
                  route_xy_m: np.ndarray | None = None) -> None:
         self.stack = stack
@@ -173,11 +188,11 @@ class PolicyVelocityController:
     control frames (zero-initialised at the start of a trial); Pfeiffer the current lidar and
     the goal (bearing, distance)."""
 
-    def __init__(self, policy: Any, num_beams: int, bearing_bins: int = 20) -> None:
+    def __init__(self, policy: Policy, num_beams: int, bearing_bins: int = 20) -> None:
         self.policy = policy
+        # Pfeiffer's config has no stack: it reads the current frame only
         m = int(getattr(policy.config, "stack_size", 1))
-        self._frames = ControlFrames(m, num_beams, bearing_bins,
-                                     getattr(policy.processor, "input_keys", ()))
+        self._frames = ControlFrames(m, num_beams, bearing_bins, policy.processor.input_keys)
 
     @property
     def needs_semantic(self) -> bool:

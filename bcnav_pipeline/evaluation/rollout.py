@@ -139,7 +139,7 @@ def run_waypoint_trial(
     states = StateStack.from_params(settings.features)
     chooser.reset()
     # the stack push and the policy in one compiled call, when the chooser has one
-    fused = bool(getattr(chooser, "pushes_and_chooses", False))
+    fused = chooser.pushes_and_chooses
     velocity = (0.0, 0.0)
     classes: list[int] = []
     gx, gy, radius_m = float(goal[0]), float(goal[1]), settings.success_radius_m
@@ -206,7 +206,7 @@ def run_velocity_trials(
     if len(starts) > 1 and sim.kinematic_model() is None:
         raise ValueError("lockstep trials need the kinematic motion model (one trial at a time otherwise)")
     goal = np.asarray(goal_xy, dtype=np.float64)
-    semantic = bool(getattr(controller, "needs_semantic", True))
+    semantic = controller.needs_semantic
     poses, histories = [], []
     for start in starts:
         sim.set_pose(*start)

@@ -40,6 +40,10 @@ class TrainablePolicy(Protocol):
     def loss(self, output: torch.Tensor, target: torch.Tensor) -> torch.Tensor: ...
     def parameters(self) -> Iterable[nn.Parameter]: ...
     def train(self, mode: bool = True) -> nn.Module: ...
+    def hand_step(self) -> HandStep | None: ...
+
+    @property
+    def training(self) -> bool: ...
 
 
 @dataclasses.dataclass(frozen=True)
@@ -123,8 +127,7 @@ def epoch_batches(
 
 def hand_step_of(policy: TrainablePolicy, params: list[torch.Tensor]) -> HandStep | None:
     """The policy's autograd-free step if it sets the gradients of exactly ``params``."""
-    factory = getattr(policy, "hand_step", None)
-    step = factory() if factory is not None else None
+    step = policy.hand_step()
     if step is None or {id(p) for p in step.params} != {id(p) for p in params}:
         return None
     return step
@@ -165,7 +168,7 @@ def evaluate(
     metrics: MetricsFn | None = None,
 ) -> tuple[float, dict[str, float]]:
     """Eval-mode loss and metrics over all rows."""
-    was_training = getattr(policy, "training", True)
+    was_training = policy.training
     policy.train(False)
     try:
         output = policy(*inputs)

@@ -37,6 +37,8 @@ def sim(world):
 
 
 class Constant:
+    needs_semantic = True
+
     def __init__(self, v: float, w: float) -> None:
         self.v, self.w = v, w
 
@@ -199,6 +201,8 @@ def test_waypoint_trial_planner_reaches_goal(world, sim, stack) -> None:
 
 def test_waypoint_trial_budget_counts_decisions(world, sim, stack) -> None:
     class Backwards:  # always the rightmost waypoint: circles, never reaches the goal
+        pushes_and_chooses = False
+
         def reset(self):
             pass
 
@@ -220,7 +224,12 @@ class FakePolicy:
     def __init__(self, logits):
         self.logits = torch.tensor([logits], dtype=torch.float32)
         self.processor = self
-        self.model = lambda *inputs: self.logits
+
+    def eval_kernel(self):
+        return None
+
+    def eval_forward(self, *inputs):
+        return self.logits
 
     def inputs(self, columns):
         return ()

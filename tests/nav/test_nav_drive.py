@@ -111,6 +111,8 @@ def _trial(sim, stack, chooser, world, task_id, k=0):
 class Wander:
     """A waypoint chooser that tries every class in turn (blocked and colliding drives too)."""
 
+    pushes_and_chooses = False
+
     def __init__(self) -> None:
         self.n = 0
 

@@ -64,9 +64,9 @@ def test_logits_and_class_match_the_torch_model():
 def test_chooser_scores_with_the_kernel_and_equals_the_torch_path():
     policy = _policy(seed=2)
     chooser = PolicyChooser(policy, stack=None, actions=ActionParams())
-    assert chooser._kernel is not None
-    torch_chooser = PolicyChooser(policy, stack=None, actions=ActionParams())
-    torch_chooser._kernel = None  # the torch path
+    assert chooser.compiled
+    torch_chooser = PolicyChooser(policy, stack=None, actions=ActionParams(), compiled=False)
+    assert not torch_chooser.compiled
     for stacked in _states(50, seed=3):
         np.testing.assert_allclose(chooser.scores(stacked), torch_chooser.scores(stacked),
                                    rtol=1e-5, atol=1e-4)
