@@ -381,6 +381,7 @@ stages:
     - bcnav_pipeline/training/job_cost.py
     - bcnav_pipeline/training/layout.py
     - bcnav_pipeline/training/loop.py
+    - bcnav_pipeline/training/mirror.py
     - bcnav_pipeline/training/plan.py
     - bcnav_pipeline/training/run_one.py
     - bcnav_pipeline/training/run_phase.py
@@ -494,6 +495,7 @@ stages:
     - bcnav_pipeline/training/job_cost.py
     - bcnav_pipeline/training/layout.py
     - bcnav_pipeline/training/loop.py
+    - bcnav_pipeline/training/mirror.py
     - bcnav_pipeline/training/plan.py
     - bcnav_pipeline/training/run_one.py
     - bcnav_pipeline/training/run_phase.py
@@ -624,6 +626,7 @@ stages:
     - bcnav_pipeline/training/data.py
     - bcnav_pipeline/training/layout.py
     - bcnav_pipeline/training/loop.py
+    - bcnav_pipeline/training/mirror.py
     - bcnav_pipeline/training/plan.py
     - bcnav_pipeline/training/run_one.py
     - bcnav_pipeline/transforms/__init__.py
@@ -731,6 +734,7 @@ stages:
     - report
     - evaluate
     - train.seeds
+    - train.finetune.mirror
     outs:
     - reports/index.html:
         persist: true

@@ -118,12 +118,14 @@ train:
     learning_rate: 0.001
     validation_fraction: 0.0
     max_control_frames_per_epoch: 3000
+    mirror: false
   finetune:
     epochs: 50
     batch_size: 9
     learning_rate: 0.001
     validation_fraction: 0.0
     max_control_frames_per_epoch: 3000
+    mirror: true
   num_threads: 1
   workers: 2
   checkpoint_every_epochs: 10

@@ -228,6 +228,7 @@ def _phase_jobs(params: Params, phase: str, suites: list[str], root: Path) -> li
                     settings=phase_settings(phase_params, method, 0),
                     init_checkpoint=init,
                     checkpoint_every=params.train.checkpoint_every_epochs,
+                    mirror=phase_params.mirror,
                 )
             )
     return jobs

@@ -27,6 +27,14 @@ class TrainPhaseParams(Section):
             "so every method gets the same step budget. Decision-rate methods use every sample."
         ),
     )
+    mirror: bool = Field(
+        False,
+        description="Every method trains on its rows and their left-right mirror images "
+        "(lidar, semantic and bearing bins reflected about the heading, goal bearing negated, "
+        "waypoint class k -> L-1-k, omega negated): side-balanced data for a rule without a "
+        "side of its own, such as the wide berth. Wrong for a rule that prefers a side. Not in "
+        "the paper; see bcnav_pipeline/training/mirror.py.",
+    )
 
 
 class TrainParams(Section):
@@ -45,7 +53,8 @@ class TrainParams(Section):
         default_factory=lambda: TrainPhaseParams(epochs=90), description="Pretraining on planner data (paper: 90 epochs)."
     )
     finetune: TrainPhaseParams = Field(
-        default_factory=lambda: TrainPhaseParams(epochs=50), description="Fine-tuning on human data (paper: 50 epochs)."
+        default_factory=lambda: TrainPhaseParams(epochs=50, mirror=True),
+        description="Fine-tuning on human data (paper: 50 epochs; with mirror images, not in the paper)."
     )
     num_threads: int = Field(1, ge=1, description="torch intra-op threads per process.")
     workers: int = Field(

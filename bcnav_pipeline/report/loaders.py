@@ -117,6 +117,7 @@ def protocol(params: Params) -> dict[str, Any]:
         "evaluation_seed": ev.seed,
         "start_jitter_m": ev.start_jitter_m,
         "lidar_noise_std_m": ev.lidar_noise_std_m,
+        "finetune_mirror": params.train.finetune.mirror,
     }
 
 

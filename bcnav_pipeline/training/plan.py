@@ -66,6 +66,7 @@ class TrainJob:
         validation_fraction: share of episodes held out.
         checkpoint_every: save a resumable checkpoint every this many epochs.
         num_threads: torch intra-op threads in the process running the job.
+        mirror: train on the rows and their left-right mirror images (the phase's ``mirror``).
     """
 
     method: str
@@ -80,6 +81,7 @@ class TrainJob:
     validation_fraction: float = 0.0
     checkpoint_every: int = 10
     num_threads: int = 1
+    mirror: bool = False
 
 
 def phase_settings(phase: Any, method: str, seed: int) -> LoopSettings:
@@ -164,6 +166,7 @@ def plan_jobs(
                 validation_fraction=phase_params.validation_fraction,
                 checkpoint_every=params.train.checkpoint_every_epochs,
                 num_threads=params.train.num_threads,
+                mirror=phase_params.mirror,
             )
         )
     return jobs

@@ -52,6 +52,7 @@ from bcnav_pipeline.training.data import (
     table_from_frames,
 )
 from bcnav_pipeline.training.loop import EpochRecord, LoopSettings, fit, make_optimizer
+from bcnav_pipeline.training.mirror import with_mirror_images
 from bcnav_pipeline.training.plan import TrainJob
 
 logger = logging.getLogger(__name__)
@@ -96,7 +97,7 @@ def read_log(path: Path) -> list[dict[str, str]]:
         return list(csv.DictReader(handle))
 
 
-def _resume_point(out_dir: Path, method: str, settings: LoopSettings) -> dict | None:
+def _resume_point(out_dir: Path, method: str, settings: LoopSettings, mirror: bool) -> dict | None:
     try:
         meta = read_checkpoint_config(out_dir)
     except CheckpointError:
@@ -110,6 +111,7 @@ def _resume_point(out_dir: Path, method: str, settings: LoopSettings) -> dict | 
         saved.get(k) == getattr(settings, k)
         for k in ("batch_size", "learning_rate", "seed", "max_samples_per_epoch")
     )
+    same = same and bool(extra.get("mirrored", False)) == mirror
     if not same or state["epochs_done"] != meta.get("epochs_done"):
         logger.warning("%s: checkpoint does not match this run; training from scratch", out_dir)
         return None
@@ -129,6 +131,7 @@ def train_method(
     resume: bool = True,
     on_epoch: Callable[[EpochRecord], None] | None = None,
     init_label: str | None = None,
+    mirror: bool = False,
 ) -> RunResult:
     """Train ``method`` on ``table`` and write the checkpoint and log into ``out_dir``.
 
@@ -146,6 +149,9 @@ def train_method(
 
     ``init_label`` names ``init_checkpoint`` in the saved config (``extra.initialised_from``),
     e.g. its project-relative path; default: the checkpoint folder's name.
+
+    ``mirror``: the training rows (not the validation rows) are followed by their left-right
+    mirror images (:mod:`bcnav_pipeline.training.mirror`).
     """
     out_dir = Path(out_dir)
     spec = get_method(method)
@@ -157,6 +163,9 @@ def train_method(
     table = prepare_table(method, config, table)
     train_rows, val_rows = split_by_episode(table.episode_ids, validation_fraction, settings.seed)
     train_table = table.select(train_rows)
+    if mirror:
+        decision = spec.data_rate == "decision"
+        train_table = with_mirror_images(train_table, config.num_classes if decision else None)
     stats = init.stats if init is not None else compute_stats(method, config, train_table.columns)
 
     torch.manual_seed(settings.seed)
@@ -173,7 +182,7 @@ def train_method(
     optimizer = make_optimizer(policy, settings.learning_rate)
     start_epoch = 0
     rows: list[dict[str, float | int | None]] = []
-    state = _resume_point(out_dir, method, settings) if resume else None
+    state = _resume_point(out_dir, method, settings, mirror) if resume else None
     if state is not None and (out_dir / LOG_FILE).is_file():
         saved = load_checkpoint(out_dir, expected_method=method)
         policy.model.load_state_dict(saved.model.state_dict())
@@ -184,8 +193,9 @@ def train_method(
 
     extra = {
         "settings": dataclasses.asdict(settings),
-        "train_rows": len(train_rows),
+        "train_rows": len(train_table),
         "validation_rows": len(val_rows),
+        "mirrored": mirror,
         "initialised_from": (init_label or Path(init_checkpoint).name) if init_checkpoint else None,
     }
 
@@ -212,7 +222,7 @@ def train_method(
     if start_epoch >= settings.epochs:  # nothing left to do: keep files as they are
         logger.info("%s: already trained for %d epochs", out_dir, start_epoch)
     policy.eval()
-    return RunResult(policy, records, len(train_rows), len(val_rows), start_epoch)
+    return RunResult(policy, records, len(train_table), len(val_rows), start_epoch)
 
 
 def _parse_row(row: dict[str, str]) -> dict[str, float | int | None]:
@@ -277,6 +287,7 @@ def run_job(job: TrainJob, table: FrameTable | None = None) -> dict[str, Any]:
         validation_fraction=job.validation_fraction,
         checkpoint_every=job.checkpoint_every,
         on_epoch=lambda record: report_progress(1),
+        mirror=job.mirror,
     )
     return {"suite": job.suite, "method": job.method, "seed": job.seed, **summary(result)}
 

@@ -41,3 +41,23 @@ def test_finetune_starts_from_pretrain_and_trains_every_method(tmp_path):
     # the ablation did not start from pretrain
     scratch = load_checkpoint(root / "stages/finetune/simple/bc_human_only/seed-0")
     assert not torch.allclose(scratch.model.head.weight, pre.model.head.weight, atol=1e-3)
+
+
+def test_finetune_trains_every_method_on_the_demos_and_their_mirror_images(tmp_path):
+    import json
+
+    root = make_training_project(tmp_path / "p")
+    rows = {}
+    for mirror in ("false", "true"):
+        project = open_training_project(root, "train.seeds=[0]", f"train.finetune.mirror={mirror}")
+        run_stage(project, "pretrain")
+        assert run_stage(project, "finetune").status == "ran"
+        for method in ("bc", "bc_human_only", "pfeiffer", "bojarski"):
+            extra = json.loads((root / f"stages/finetune/simple/{method}/seed-0/config.json").read_text())["extra"]
+            assert extra["mirrored"] is (mirror == "true"), method
+            rows[mirror, method] = extra["train_rows"]
+    assert rows["false", "bc"] == 18  # 3 episodes of 5, 6 and 7 decision samples
+    for method in ("bc", "bc_human_only", "pfeiffer", "bojarski"):
+        assert rows["true", method] == 2 * rows["false", method], method
+    pretrained = json.loads((root / "stages/pretrain/simple/bc/seed-0/config.json").read_text())
+    assert pretrained["extra"]["mirrored"] is False
