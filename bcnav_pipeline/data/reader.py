@@ -81,12 +81,21 @@ def read_provenance(root: Path) -> dict[str, Any]:
     return json.loads(path.read_text())
 
 
+#: What pyarrow raises for a corrupt or truncated Parquet file.
+PARQUET_READ_ERRORS = (pa.ArrowException, OSError)
+
+
+def unreadable_parquet(where: Path | str, exc: Exception) -> str:
+    """The problem text for a Parquet file pyarrow cannot read."""
+    return f"{where}: not a readable Parquet file: {exc}"
+
+
 def read_parquet(path: Path, columns: list[str] | None = None) -> pa.Table:
     """One Parquet file as a table; a corrupt or truncated file is a ValueError naming it."""
     try:
         return pq.read_table(path, columns=columns)
-    except (pa.ArrowException, OSError) as exc:
-        raise ValueError(f"{path}: not a readable Parquet file: {exc}") from None
+    except PARQUET_READ_ERRORS as exc:
+        raise ValueError(unreadable_parquet(path, exc)) from None
 
 
 def read_episode_records(root: Path) -> list[EpisodeRecord]:

@@ -10,13 +10,20 @@ import logging
 from pathlib import Path
 
 import numpy as np
-import pyarrow as pa
 import pyarrow.parquet as pq
 
 from .episode import LEROBOT_DEFAULT_KEYS
 from .features import normalize_spec
 from .layout import TASKS_FILE, data_files, episode_files
-from .reader import column_to_numpy, load_lerobot, read_episode_records, read_frame_table, read_info
+from .reader import (
+    PARQUET_READ_ERRORS,
+    column_to_numpy,
+    load_lerobot,
+    read_episode_records,
+    read_frame_table,
+    read_info,
+    unreadable_parquet,
+)
 from .stats import check_stats
 
 logger = logging.getLogger(__name__)
@@ -111,8 +118,8 @@ def _check_columns(root: Path, features: dict, problems: list[str]) -> dict[str,
         rel = path.relative_to(root)
         try:
             names = set(pq.read_schema(path).names)
-        except (pa.ArrowException, OSError) as exc:
-            problems.append(f"{rel}: not a readable Parquet file: {exc}")
+        except PARQUET_READ_ERRORS as exc:
+            problems.append(unreadable_parquet(rel, exc))
             unreadable = True
             continue
         for key in sorted(set(features) - names):
@@ -193,8 +200,8 @@ def _check_tasks(root: Path, arrays: dict[str, np.ndarray], problems: list[str])
         return
     try:
         num_tasks = pq.read_metadata(path).num_rows
-    except (pa.ArrowException, OSError) as exc:
-        problems.append(f"{TASKS_FILE}: not a readable Parquet file: {exc}")
+    except PARQUET_READ_ERRORS as exc:
+        problems.append(unreadable_parquet(TASKS_FILE, exc))
         return
     task_index = arrays["task_index"]
     if len(task_index) and (task_index.min() < 0 or task_index.max() >= num_tasks):
