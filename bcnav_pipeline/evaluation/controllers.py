@@ -190,8 +190,7 @@ class PolicyVelocityController:
 
     def __init__(self, policy: Policy, num_beams: int, bearing_bins: int = 20) -> None:
         self.policy = policy
-        # Pfeiffer's config has no stack: it reads the current frame only
-        m = int(getattr(policy.config, "stack_size", 1))
+        m = policy.config.frames_stacked() or 1
         self._frames = ControlFrames(m, num_beams, bearing_bins, policy.processor.input_keys)
 
     @property

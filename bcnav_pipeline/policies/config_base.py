@@ -23,6 +23,11 @@ class PolicyConfig:
 
     method: ClassVar[str] = ""
 
+    def frames_stacked(self) -> int | None:
+        """Consecutive frames (the current one first) that one model input stacks, or ``None``
+        for a model that reads the current frame only."""
+        return None
+
     def to_dict(self) -> dict[str, Any]:
         return dataclasses.asdict(self)
 

@@ -11,6 +11,7 @@ from torch import nn
 
 from bcnav_pipeline.policies.config_base import PolicyConfig
 from bcnav_pipeline.policies.hand_step import HandStep
+from bcnav_pipeline.policies.model_base import PolicyModel
 from bcnav_pipeline.policies.processor_base import Columns, Processor, Stats
 from bcnav_pipeline.policies.registry import get_method
 
@@ -22,7 +23,7 @@ class Policy(nn.Module):
     :meth:`predict` maps dataset-style columns to actions (what evaluation calls).
     """
 
-    def __init__(self, method: str, config: PolicyConfig, model: nn.Module, processor: Processor) -> None:
+    def __init__(self, method: str, config: PolicyConfig, model: PolicyModel, processor: Processor) -> None:
         super().__init__()
         self.method = method
         self.config = config
@@ -40,16 +41,13 @@ class Policy(nn.Module):
         return self.model.loss(output, target)
 
     def hand_step(self) -> HandStep | None:
-        """The model's autograd-free training step, if it has one (see :mod:`.hand_step`)."""
-        factory = getattr(self.model, "hand_step", None)
-        return factory() if factory is not None else None
+        """The model's autograd-free training step, if it has one (:meth:`PolicyModel.hand_step`)."""
+        return self.model.hand_step()
 
     def eval_kernel(self) -> Any:
-        """The model's compiled one-state eval forward, if it has one: an object whose
-        ``logits(...)`` takes a stacked state's numpy arrays (a snapshot of the current weights;
-        see :mod:`bcnav_pipeline.policies.bc.eval_kernel_bc`), else ``None``."""
-        factory = getattr(self.model, "eval_kernel", None)
-        return factory(self.processor) if factory is not None else None
+        """The model's compiled one-state eval forward with this policy's processor, if it has
+        one (:meth:`PolicyModel.eval_kernel`)."""
+        return self.model.eval_kernel(self.processor)
 
     @torch.no_grad()
     def predict(self, columns: Columns) -> torch.Tensor:

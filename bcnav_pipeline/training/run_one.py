@@ -74,7 +74,7 @@ class RunResult:
 def prepare_table(method: str, config: PolicyConfig, table: FrameTable) -> FrameTable:
     """Method-specific derived columns (control-frame stacks for stacked control-rate models)."""
     spec = get_method(method)
-    stack_size = getattr(config, "stack_size", None)
+    stack_size = config.frames_stacked()
     if spec.data_rate == "control" and stack_size:
         return add_control_stacks(table, stack_size)
     return table

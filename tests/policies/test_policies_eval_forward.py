@@ -10,6 +10,7 @@ from torch import nn
 
 from bcnav_pipeline.constants import OBS_LIDAR_STACK
 from bcnav_pipeline.policies import default_config, make_policy
+from bcnav_pipeline.policies.model_base import PolicyModel
 from bcnav_pipeline.policies.policy import Policy
 
 INPUT_SHAPES = {
@@ -57,7 +58,7 @@ def test_eval_forward_sees_in_place_weight_updates():
         assert torch.equal(after, policy.model(*inputs)) and not torch.equal(after, before)
 
 
-class _Branchy(nn.Module):
+class _Branchy(PolicyModel):
     """Data-dependent control flow and dropout (must be off)."""
 
     def __init__(self) -> None:

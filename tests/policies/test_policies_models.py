@@ -135,3 +135,14 @@ def test_config_rejects_bad_values_and_unknown_keys():
     with pytest.raises(PolicyConfigError, match=r"unknown key\(s\) \['kernel'\]"):
         BCConfig.from_dict({"kernel": 3})
     assert PfeifferConfig.from_dict(PfeifferConfig().to_dict()) == PfeifferConfig()
+
+
+def test_frames_stacked_and_optional_kernels_are_declared():
+    assert BCConfig(stack_size=3).frames_stacked() == 3
+    assert BojarskiConfig(stack_size=1).frames_stacked() == 1
+    assert PfeifferConfig().frames_stacked() is None
+    for method in ("bojarski", "pfeiffer"):
+        policy = make_policy(method, default_config(method), stats={})
+        assert policy.hand_step() is None and policy.eval_kernel() is None
+    bc = make_policy("bc", default_config("bc"), stats={})
+    assert bc.hand_step() is not None

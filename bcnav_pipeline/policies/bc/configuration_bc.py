@@ -61,6 +61,9 @@ class BCConfig(PolicyConfig):
     """Units of a dense ReLU layer between the features and the output layer (0: none, the
     output layer reads the features directly)."""
 
+    def frames_stacked(self) -> int:
+        return self.stack_size
+
     def __post_init__(self) -> None:
         if self.kernel_size < 1 or self.kernel_size % 2 == 0:
             raise ValueError(f"kernel_size must be odd and >= 1, got {self.kernel_size}")

@@ -7,10 +7,11 @@ from torch import nn
 
 from bcnav_pipeline.policies.bc import eval_kernel_bc, hand_step_bc
 from bcnav_pipeline.policies.bc.configuration_bc import BCConfig
+from bcnav_pipeline.policies.model_base import PolicyModel
 from bcnav_pipeline.policies.processor_base import Processor
 
 
-class BCModel(nn.Module):
+class BCModel(PolicyModel):
     """Waypoint-class logits from the stacked state.
 
     ``forward(lidar (B, m, 72), semantic (B, m, 72), bearing (B, m, 20), distance (B, m))``

@@ -55,6 +55,9 @@ class BojarskiConfig(PolicyConfig):
     max_yaw_rate_radps: float = 1.5
     """Yaw-rate limit [rad/s] of the output box."""
 
+    def frames_stacked(self) -> int:
+        return self.stack_size
+
     def __post_init__(self) -> None:
         self.conv_channels = tuple(int(v) for v in self.conv_channels)
         self.kernel_sizes = tuple(int(v) for v in self.kernel_sizes)

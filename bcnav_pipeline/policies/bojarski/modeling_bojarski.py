@@ -6,9 +6,10 @@ import torch
 from torch import nn
 
 from bcnav_pipeline.policies.bojarski.configuration_bojarski import BojarskiConfig
+from bcnav_pipeline.policies.model_base import PolicyModel
 
 
-class BojarskiModel(nn.Module):
+class BojarskiModel(PolicyModel):
     """``forward(perception (B, 2m, 72)) -> (B, 2)``: normalised (v, omega), unbounded."""
 
     def __init__(self, config: BojarskiConfig) -> None:

@@ -6,9 +6,10 @@ import torch
 from torch import nn
 
 from bcnav_pipeline.policies.pfeiffer.configuration_pfeiffer import PfeifferConfig
+from bcnav_pipeline.policies.model_base import PolicyModel
 
 
-class PfeifferModel(nn.Module):
+class PfeifferModel(PolicyModel):
     """``forward(features (B, num_sectors + 2)) -> (B, 2)`` in [-1, 1] (normalised v, omega)."""
 
     def __init__(self, config: PfeifferConfig) -> None:
