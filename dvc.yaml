@@ -359,6 +359,7 @@ stages:
     - bcnav_pipeline/policies/config_base.py
     - bcnav_pipeline/policies/control_actions.py
     - bcnav_pipeline/policies/hand_step.py
+    - bcnav_pipeline/policies/model_base.py
     - bcnav_pipeline/policies/pfeiffer/__init__.py
     - bcnav_pipeline/policies/pfeiffer/configuration_pfeiffer.py
     - bcnav_pipeline/policies/pfeiffer/modeling_pfeiffer.py
@@ -473,6 +474,7 @@ stages:
     - bcnav_pipeline/policies/config_base.py
     - bcnav_pipeline/policies/control_actions.py
     - bcnav_pipeline/policies/hand_step.py
+    - bcnav_pipeline/policies/model_base.py
     - bcnav_pipeline/policies/pfeiffer/__init__.py
     - bcnav_pipeline/policies/pfeiffer/configuration_pfeiffer.py
     - bcnav_pipeline/policies/pfeiffer/modeling_pfeiffer.py
@@ -601,6 +603,7 @@ stages:
     - bcnav_pipeline/policies/config_base.py
     - bcnav_pipeline/policies/control_actions.py
     - bcnav_pipeline/policies/hand_step.py
+    - bcnav_pipeline/policies/model_base.py
     - bcnav_pipeline/policies/pfeiffer/__init__.py
     - bcnav_pipeline/policies/pfeiffer/configuration_pfeiffer.py
     - bcnav_pipeline/policies/pfeiffer/modeling_pfeiffer.py
