@@ -99,6 +99,7 @@ ingest:
     max_attempts: 5
 segment:
   displacement_m: 2.0
+  all_phases: true
 augment:
   rotation_deg: 45.0
   enabled: true

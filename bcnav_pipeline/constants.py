@@ -22,6 +22,12 @@ SOURCES = ("planner", "scripted", "teleop", "rosbag", "csv", "rollout")
 # Episode metadata that must survive every stage.
 EPISODE_METADATA_FIELDS = ("world", "task_id", "start", "goal", "seed", "source")
 
+# metadata.extra of segmented episodes: the raw episode they were cut from, and (human
+# episodes) the start frame of their first segment; episodes of one raw episode with different
+# phases are alternative segmentations of the same drive.
+RAW_EPISODE_INDEX_KEY = "raw_episode_index"
+SEGMENT_PHASE_KEY = "segment_phase"
+
 CONTROL_RATE_HZ_DEFAULT = 10
 NUM_BEAMS = 72
 NUM_WAYPOINTS = 9

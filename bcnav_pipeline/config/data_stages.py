@@ -104,6 +104,12 @@ class SegmentParams(Section):
     """Stage segment (paper §3.4.2)."""
 
     displacement_m: float = Field(2.0, gt=0, description="Segment displacement [m].")
+    all_phases: bool = Field(
+        True,
+        description="Human demonstrations: cut every drive from each start frame up to its first "
+        "segment's end (one decision episode per phase; training draws one phase per "
+        "demonstration each epoch), instead of from its first frame only (the paper; not in it).",
+    )
 
 
 class AugmentParams(Section):

@@ -5,6 +5,14 @@ Planner episodes give one sample per recorded decision; human episodes one sampl
 (:mod:`bcnav_pipeline.transforms.segment`). Tails shorter than the displacement are dropped and
 counted in ``run.json``. One frame per decision; frame k of an episode is decision k.
 
+``segment.all_phases`` (default on; not in the paper): the paper cuts a demonstration from its
+first frame, so which of its states become samples depends on where the recording happened to
+start, and only one frame per segment is used. Every start frame up to the first cut gives an
+equally valid segmentation by the same rule; each becomes its own decision episode
+(``extra["segment_phase"]``), and training draws one of them per demonstration each epoch
+(:class:`bcnav_pipeline.training.data.PhaseChoice`), so an epoch is still one pass over the
+demonstrations with the paper's number of samples and optimizer steps.
+
 Each (suite, kind) dataset is a unit of work (:meth:`StageContext.reuse`): when only the human
 recordings change (say, the data-efficiency study's demo counts), the planner segments are
 carried over, not recomputed.
@@ -49,7 +57,8 @@ def run(ctx: StageContext) -> None:
             try:
                 episodes = read_episodes(src)
                 result = (segment_planner_episodes(episodes) if kind == "planner" else
-                          segment_human_episodes(episodes, p.segment.displacement_m, p.actions))
+                          segment_human_episodes(episodes, p.segment.displacement_m, p.actions,
+                                                 p.segment.all_phases))
             except ValueError as exc:
                 raise StageInputError(f"{src}: {exc}") from None
             if not result.episodes:
@@ -63,6 +72,7 @@ def run(ctx: StageContext) -> None:
             prefix = f"{suite}.{kind}"
             ctx.record(f"{prefix}.episodes", summary.num_episodes)
             ctx.record(f"{prefix}.decisions", result.decisions)
+            ctx.record(f"{prefix}.samples", result.samples)
             ctx.record(f"{prefix}.tails_dropped", result.tails_dropped)
             ctx.record(f"{prefix}.tail_frames_dropped", result.tail_frames_dropped)
             ctx.record(f"{prefix}.episodes_without_decision", result.episodes_without_decision)

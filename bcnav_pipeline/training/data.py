@@ -1,8 +1,9 @@
 """Turn episodes into in-memory training tensors (no file I/O: episodes come from the caller).
 
 The training core works on *columns*: ``dict[str, Tensor]`` with one row per sample, keyed by the
-constants in :mod:`bcnav_pipeline.constants`, plus the episode id of every row (for the
-episode-level validation split and for stacking control frames).
+constants in :mod:`bcnav_pipeline.constants`, plus the episode id of every row (for stacking
+control frames) and, where episodes are segmentation phases of one drive, its demonstration
+(for the demonstration-level validation split and the per-epoch phase draw).
 """
 
 from __future__ import annotations
@@ -24,26 +25,81 @@ class TrainingDataError(ValueError):
 @dataclasses.dataclass
 class FrameTable:
     """Columns of ``N`` rows and the episode id of each row (rows of an episode are contiguous,
-    in time order)."""
+    in time order). ``demo_ids`` names the demonstration each row's episode was cut from where
+    several episodes are segmentation phases of one drive; ``None``: every episode its own."""
 
     columns: dict[str, torch.Tensor]
     episode_ids: torch.Tensor
+    demo_ids: torch.Tensor | None = None
 
     def __len__(self) -> int:
         return int(self.episode_ids.shape[0])
 
+    @property
+    def demonstrations(self) -> torch.Tensor:
+        """The demonstration of every row (its episode where no ``demo_ids`` are given)."""
+        return self.episode_ids if self.demo_ids is None else self.demo_ids
+
     def select(self, rows: torch.Tensor) -> FrameTable:
-        return FrameTable({k: v[rows] for k, v in self.columns.items()}, self.episode_ids[rows])
+        demos = None if self.demo_ids is None else self.demo_ids[rows]
+        return FrameTable({k: v[rows] for k, v in self.columns.items()}, self.episode_ids[rows], demos)
 
 
-def table_from_frames(episodes_frames: Iterable[Mapping[str, Any]]) -> FrameTable:
+@dataclasses.dataclass(frozen=True)
+class PhaseChoice:
+    """Rows whose episodes are alternative segmentations (phases) of the same demonstrations:
+    each epoch trains on one phase of every demonstration, drawn afresh (uniformly), so an
+    epoch is one pass over the demonstrations whichever phase it draws."""
+
+    episode_ids: torch.Tensor
+    episode_demo: torch.Tensor  # demonstration of each id in ``episodes``, sorted by it
+    episodes: torch.Tensor  # the unique episode ids, grouped by demonstration
+    demo_start: torch.Tensor  # first position in ``episodes`` of each demonstration
+    demo_count: torch.Tensor  # phases of each demonstration
+
+    @classmethod
+    def of(cls, table: FrameTable) -> PhaseChoice | None:
+        """The choice for ``table``; ``None`` when every demonstration has one episode."""
+        if table.demo_ids is None or len(table) == 0:
+            return None
+        episodes, first_row = _first_rows(table.episode_ids)
+        demo = table.demo_ids[first_row]
+        order = torch.argsort(demo, stable=True)
+        episodes, demo = episodes[order], demo[order]
+        _, counts = torch.unique_consecutive(demo, return_counts=True)
+        if int(counts.max()) == 1:
+            return None
+        starts = torch.cumsum(counts, 0) - counts
+        return cls(table.episode_ids, demo, episodes, starts, counts)
+
+    def rows(self, generator: torch.Generator) -> torch.Tensor:
+        """Row indices of one drawn phase per demonstration (in row order)."""
+        draw = torch.rand(len(self.demo_count), generator=generator, dtype=torch.float64)
+        pick = self.demo_start + torch.clamp((draw * self.demo_count).long(), max=self.demo_count - 1)
+        return torch.nonzero(torch.isin(self.episode_ids, self.episodes[pick])).reshape(-1)
+
+
+def _first_rows(episode_ids: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+    """The unique episode ids (sorted) and the first row of each."""
+    episodes, inverse = torch.unique(episode_ids, return_inverse=True)
+    rows = torch.arange(len(episode_ids))
+    first = torch.full((len(episodes),), len(episode_ids), dtype=torch.int64)
+    first.scatter_reduce_(0, inverse, rows, reduce="amin")
+    return episodes, first
+
+
+def table_from_frames(
+    episodes_frames: Iterable[Mapping[str, Any]], demo_of_episode: list[int] | None = None
+) -> FrameTable:
     """Concatenate per-episode frame dicts (``key -> array (T, ...)``) into one table.
 
     Accepts ``[episode.frames for episode in read_episodes(root)]``; every episode must have the
-    same keys. Raises :class:`TrainingDataError` when there are no frames.
+    same keys. ``demo_of_episode[i]``: the demonstration episode ``i`` was cut from (see
+    :class:`FrameTable`). Raises :class:`TrainingDataError` when there are no frames.
     """
     chunks: dict[str, list[torch.Tensor]] = {}
     ids: list[torch.Tensor] = []
+    demos: list[torch.Tensor] = []
     keys: set[str] | None = None
     for index, frames in enumerate(episodes_frames):
         if keys is None:
@@ -59,9 +115,12 @@ def table_from_frames(episodes_frames: Iterable[Mapping[str, Any]]) -> FrameTabl
         for key, value in frames.items():
             chunks.setdefault(key, []).append(torch.from_numpy(np.array(value, order="C")))
         ids.append(torch.full((length,), index, dtype=torch.int64))
+        if demo_of_episode is not None:
+            demos.append(torch.full((length,), demo_of_episode[index], dtype=torch.int64))
     if not ids:
         raise TrainingDataError("no frames: the dataset has no (non-empty) episodes")
-    return FrameTable({k: torch.cat(v) for k, v in chunks.items()}, torch.cat(ids))
+    demo_ids = torch.cat(demos) if demo_of_episode is not None else None
+    return FrameTable({k: torch.cat(v) for k, v in chunks.items()}, torch.cat(ids), demo_ids)
 
 
 def stack_within_episodes(values: torch.Tensor, episode_ids: torch.Tensor, stack_size: int) -> torch.Tensor:
@@ -88,13 +147,14 @@ def add_control_stacks(table: FrameTable, stack_size: int) -> FrameTable:
     for raw, stacked in ((OBS_LIDAR, OBS_LIDAR_STACK), (OBS_SEMANTIC, OBS_SEMANTIC_STACK)):
         if raw in columns and stacked not in columns:
             columns[stacked] = stack_within_episodes(columns[raw], table.episode_ids, stack_size)
-    return FrameTable(columns, table.episode_ids)
+    return FrameTable(columns, table.episode_ids, table.demo_ids)
 
 
 def split_by_episode(
     episode_ids: torch.Tensor, validation_fraction: float, seed: int
 ) -> tuple[torch.Tensor, torch.Tensor]:
-    """Row indices ``(train, validation)``; a seeded share of whole episodes is held out.
+    """Row indices ``(train, validation)``; a seeded share of whole episodes is held out
+    (pass :attr:`FrameTable.demonstrations` to hold out whole demonstrations, all their phases).
 
     At least one episode stays in training; ``validation_fraction == 0`` holds out nothing.
     """

@@ -1,8 +1,8 @@
 """The one training loop of every method (no file I/O; the caller persists via a callback).
 
-Batch-size-``B`` mini-batch Adam over tensors held in memory. Per epoch the rows are shuffled
-with a generator seeded from ``(seed, epoch)`` and dropout draws from the global RNG reseeded
-the same way, so a run is deterministic on CPU and a resumed run (model + optimizer state
+Batch-size-``B`` mini-batch Adam over tensors held in memory. Per epoch the rows (or one
+segmentation phase of each demonstration) are drawn and shuffled with a generator seeded from
+``(seed, epoch)`` and dropout draws from the global RNG reseeded the same way, so a run is deterministic on CPU and a resumed run (model + optimizer state
 restored, ``start_epoch`` set) reproduces the uninterrupted one exactly.
 
 Speed (measured by ``bcnav bench train``): where the policy has a hand-written step
@@ -27,6 +27,7 @@ from torch import nn
 
 from bcnav_pipeline.policies.hand_step import HandStep
 from bcnav_pipeline.torch_kernels import onednn_off
+from bcnav_pipeline.training.data import PhaseChoice
 
 logger = logging.getLogger(__name__)
 
@@ -114,9 +115,15 @@ def epoch_batches(
     batch_size: int,
     generator: torch.Generator,
     max_samples: int | None = None,
+    phases: PhaseChoice | None = None,
 ) -> tuple[list[Batch], torch.Tensor]:
-    """Shuffled batches of one epoch (views into one gathered copy) and the targets in order."""
-    order = torch.randperm(len(targets), generator=generator)
+    """Shuffled batches of one epoch (views into one gathered copy) and the targets in order:
+    of every row, or of one drawn phase per demonstration (``phases``)."""
+    if phases is None:
+        order = torch.randperm(len(targets), generator=generator)
+    else:
+        rows = phases.rows(generator)
+        order = rows[torch.randperm(len(rows), generator=generator)]
     if max_samples is not None:
         order = order[:max_samples]
     xs = [x[order].split(batch_size) for x in inputs]
@@ -190,6 +197,7 @@ def fit(
     start_epoch: int = 0,
     on_epoch_end: EpochCallback | None = None,
     use_hand_step: bool = True,
+    phases: PhaseChoice | None = None,
 ) -> list[EpochRecord]:
     """Train ``policy`` in place from ``start_epoch`` to ``settings.epochs``.
 
@@ -197,7 +205,9 @@ def fit(
     (already normalised by the method's processor). ``optimizer`` defaults to
     :func:`make_optimizer`; pass the restored one to resume. ``on_epoch_end(record, optimizer)``
     runs after every epoch (checkpointing, logging, progress). ``use_hand_step=False`` trains
-    with autograd even where the policy has a hand-written step (for comparisons).
+    with autograd even where the policy has a hand-written step (for comparisons). ``phases``:
+    the training rows are segmentation phases of demonstrations, and each epoch trains on one
+    drawn phase of each (:class:`~bcnav_pipeline.training.data.PhaseChoice`).
     """
     inputs, targets = train
     if len(targets) == 0:
@@ -212,7 +222,8 @@ def fit(
             generator = torch.Generator().manual_seed(seed)
             torch.manual_seed(seed)
             batches, ordered_targets = epoch_batches(
-                inputs, targets, settings.batch_size, generator, settings.max_samples_per_epoch
+                inputs, targets, settings.batch_size, generator, settings.max_samples_per_epoch,
+                phases,
             )
             policy.train(True)
             weighted_losses, outputs = _run_steps(policy, optimizer, batches, use_hand_step)

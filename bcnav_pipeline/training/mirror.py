@@ -107,4 +107,7 @@ def with_mirror_images(table: FrameTable, num_waypoints: int | None) -> FrameTab
     mirrored = mirror_columns(table.columns, num_waypoints)
     columns = {k: torch.cat([v, mirrored[k]]) for k, v in table.columns.items()}
     offset = int(table.episode_ids.max()) + 1
-    return FrameTable(columns, torch.cat([table.episode_ids, table.episode_ids + offset]))
+    demo_ids = None
+    if table.demo_ids is not None:  # an image is a demonstration of its own
+        demo_ids = torch.cat([table.demo_ids, table.demo_ids + int(table.demo_ids.max()) + 1])
+    return FrameTable(columns, torch.cat([table.episode_ids, table.episode_ids + offset]), demo_ids)

@@ -18,7 +18,7 @@ import json
 import logging
 from collections.abc import Callable
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import torch
 
@@ -32,6 +32,8 @@ from bcnav_pipeline.constants import (
     OBS_LIDAR_STACK,
     OBS_SEMANTIC,
     OBS_SEMANTIC_STACK,
+    RAW_EPISODE_INDEX_KEY,
+    SEGMENT_PHASE_KEY,
 )
 from bcnav_pipeline.parallel import report_progress
 from bcnav_pipeline.policies import PolicyConfig, get_method
@@ -46,6 +48,7 @@ from bcnav_pipeline.training.checkpoint import (
 )
 from bcnav_pipeline.training.data import (
     FrameTable,
+    PhaseChoice,
     TrainingDataError,
     add_control_stacks,
     split_by_episode,
@@ -54,6 +57,9 @@ from bcnav_pipeline.training.data import (
 from bcnav_pipeline.training.loop import EpochRecord, LoopSettings, fit, make_optimizer
 from bcnav_pipeline.training.mirror import with_mirror_images
 from bcnav_pipeline.training.plan import TrainJob
+
+if TYPE_CHECKING:
+    from bcnav_pipeline.data.episode import Episode
 
 logger = logging.getLogger(__name__)
 
@@ -161,11 +167,12 @@ def train_method(
         config = init.config
     config = config if config is not None else default_config(method)
     table = prepare_table(method, config, table)
-    train_rows, val_rows = split_by_episode(table.episode_ids, validation_fraction, settings.seed)
+    train_rows, val_rows = split_by_episode(table.demonstrations, validation_fraction, settings.seed)
     train_table = table.select(train_rows)
     if mirror:
         decision = spec.data_rate == "decision"
         train_table = with_mirror_images(train_table, config.num_classes if decision else None)
+    phases = PhaseChoice.of(train_table)
     stats = init.stats if init is not None else compute_stats(method, config, train_table.columns)
 
     torch.manual_seed(settings.seed)
@@ -218,6 +225,7 @@ def train_method(
         optimizer=optimizer,
         start_epoch=start_epoch,
         on_epoch_end=after_epoch,
+        phases=phases,
     )
     if start_epoch >= settings.epochs:  # nothing left to do: keep files as they are
         logger.info("%s: already trained for %d epochs", out_dir, start_epoch)
@@ -253,6 +261,15 @@ def summary(result: RunResult) -> dict:
     )
 
 
+def demonstration_of(episodes: list[Episode]) -> list[int] | None:
+    """The source demonstration of each episode where the episodes are segmentation phases
+    (``extra["segment_phase"]``, from the ``segment`` stage), else ``None``."""
+    extras = [episode.metadata.extra for episode in episodes]
+    if not extras or any(SEGMENT_PHASE_KEY not in extra for extra in extras):
+        return None
+    return [int(extra[RAW_EPISODE_INDEX_KEY]) for extra in extras]
+
+
 def load_table(data_root: Path, method: str) -> FrameTable:
     """The columns ``method`` trains on, read once from a LeRobot dataset folder."""
     from bcnav_pipeline.data import read_episodes
@@ -260,7 +277,7 @@ def load_table(data_root: Path, method: str) -> FrameTable:
     keys = DECISION_KEYS if get_method(method).data_rate == "decision" else CONTROL_KEYS
     try:
         episodes = read_episodes(Path(data_root), keys=keys)
-        return table_from_frames(episode.frames for episode in episodes)
+        return table_from_frames((episode.frames for episode in episodes), demonstration_of(episodes))
     except (ValueError, OSError) as exc:
         raise TrainingDataError(f"{data_root}: {exc}") from exc
 

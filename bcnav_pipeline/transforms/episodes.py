@@ -6,7 +6,9 @@ the linkage back to the source episode:
 
 * segmented episodes (one frame per decision; frame k = decision k):
   ``raw_episode_index``, ``decision_raw_frames`` (raw frame of each decision),
-  ``segment_end_raw_frames``, ``tail_frames_dropped``;
+  ``segment_end_raw_frames``, ``tail_frames_dropped``, and for human episodes
+  ``segment_phase`` (the first segment's start frame; several episodes of one source episode
+  are alternative segmentations of the same drive);
 * train episodes (frames decision-major: 3 per decision with augmentation, frame type
   ``frame_index % 3``, decision ``frame_index // 3``): ``segments_episode_index``,
   ``frames_per_decision``, ``rotation_deg``.
@@ -48,6 +50,8 @@ from bcnav_pipeline.constants import (
     OBS_SEMANTIC,
     OBS_SEMANTIC_STACK,
     OBS_STATE,
+    RAW_EPISODE_INDEX_KEY,
+    SEGMENT_PHASE_KEY,
     WAYPOINT_CLASS,
 )
 from bcnav_pipeline.data.episode import Episode
@@ -55,6 +59,7 @@ from bcnav_pipeline.transforms.augment import DecisionSamples, augment_episode
 from bcnav_pipeline.transforms.segment import (
     Segmentation,
     segment_human_episode,
+    segmentation_phases,
     select_planner_decisions,
     take_frames,
 )
@@ -65,47 +70,62 @@ OBSERVATION_KEYS = (OBS_STATE, OBS_LIDAR, OBS_SEMANTIC, OBS_GOAL)
 
 @dataclass(frozen=True)
 class SegmentResult:
-    """Segmented episodes and what was dropped."""
+    """Segmented episodes and what was dropped. The counts are those of the first segmentation
+    of each source episode (its phase 0); ``samples`` counts every episode's decisions."""
 
     episodes: list[Episode]
     decisions: int
     tail_frames_dropped: int
     tails_dropped: int  # episodes whose last partial segment was dropped
     episodes_without_decision: int  # source episodes that gave no sample at all
+    samples: int
 
 
-def _decision_episode(ep: Episode, index: int, seg: Segmentation) -> Episode:
+def _decision_episode(ep: Episode, index: int, seg: Segmentation, phase: int | None) -> Episode:
     frames = take_frames({k: ep.frames[k] for k in OBSERVATION_KEYS}, seg.start_index)
     frames[ACTION] = seg.action.reshape(-1, 1).astype(np.int64)
     extra = {
         **ep.metadata.extra,
-        "raw_episode_index": index,
+        RAW_EPISODE_INDEX_KEY: index,
         "decision_raw_frames": seg.start_index.tolist(),
         "segment_end_raw_frames": seg.end_index.tolist(),
         "tail_frames_dropped": int(seg.tail_frames),
     }
+    if phase is not None:
+        extra[SEGMENT_PHASE_KEY] = phase
     return Episode(frames=frames, metadata=replace(ep.metadata, extra=extra), task=ep.task)
 
 
-def _collect(episodes: list[Episode], segs: list[Segmentation]) -> SegmentResult:
-    out = [_decision_episode(ep, i, s) for i, (ep, s) in enumerate(zip(episodes, segs))
-           if s.num_decisions > 0]
+def _collect(episodes: list[Episode], phases: list[dict[int, Segmentation]], phased: bool) -> SegmentResult:
+    out = [_decision_episode(ep, i, seg, phase if phased else None)
+           for i, (ep, by_phase) in enumerate(zip(episodes, phases))
+           for phase, seg in by_phase.items() if seg.num_decisions > 0]
+    firsts = [by_phase[0] for by_phase in phases]
     return SegmentResult(
         episodes=out,
-        decisions=sum(s.num_decisions for s in segs),
-        tail_frames_dropped=sum(s.tail_frames for s in segs),
-        tails_dropped=sum(1 for s in segs if s.tail_dropped),
-        episodes_without_decision=sum(1 for s in segs if s.num_decisions == 0),
+        decisions=sum(s.num_decisions for s in firsts),
+        tail_frames_dropped=sum(s.tail_frames for s in firsts),
+        tails_dropped=sum(1 for s in firsts if s.tail_dropped),
+        episodes_without_decision=sum(1 for s in firsts if s.num_decisions == 0),
+        samples=sum(len(ep.frames[ACTION]) for ep in out),
     )
 
 
 def segment_human_episodes(
-    episodes: list[Episode], displacement_m: float, actions: ActionParams
+    episodes: list[Episode], displacement_m: float, actions: ActionParams, all_phases: bool = False
 ) -> SegmentResult:
-    """Control-rate human episodes -> one sample per ``displacement_m`` segment."""
-    segs = [segment_human_episode(np.asarray(ep.frames[OBS_STATE], dtype=np.float64),
-                                  displacement_m, actions) for ep in episodes]
-    return _collect(episodes, segs)
+    """Control-rate human episodes -> one sample per ``displacement_m`` segment, one decision
+    episode per source episode (the paper's segmentation from its first frame), or with
+    ``all_phases`` one per segmentation phase (:func:`~bcnav_pipeline.transforms.segment.
+    segmentation_phases`), in phase order. ``extra["segment_phase"]`` names the phase."""
+    phases = []
+    for ep in episodes:
+        poses = np.asarray(ep.frames[OBS_STATE], dtype=np.float64)
+        first = segment_human_episode(poses, displacement_m, actions)
+        starts = segmentation_phases(first) if all_phases else range(1)
+        phases.append({0: first} | {j: segment_human_episode(poses, displacement_m, actions, j)
+                                    for j in starts[1:]})
+    return _collect(episodes, phases, phased=True)
 
 
 def segment_planner_episodes(episodes: list[Episode]) -> SegmentResult:
@@ -127,8 +147,8 @@ def segment_planner_episodes(episodes: list[Episode]) -> SegmentResult:
                              f"indices within 0..{n - 1}")
         mask = np.zeros(n, dtype=bool)
         mask[idx] = True
-        segs.append(select_planner_decisions(mask, np.asarray(ep.frames[WAYPOINT_CLASS]).ravel()))
-    return _collect(episodes, segs)
+        segs.append({0: select_planner_decisions(mask, np.asarray(ep.frames[WAYPOINT_CLASS]).ravel())})
+    return _collect(episodes, segs, phased=False)
 
 
 def decision_samples(ep: Episode) -> DecisionSamples:

@@ -9,6 +9,9 @@ Two ways a decision-rate episode comes out of a control-rate one:
   whose waypoint is most similar to the displacement ``p[e] - p[s]`` seen in the robot frame of
   ``s`` (:func:`bcnav_pipeline.actions.nearest_class`). Frames after the last full segment (the
   *tail*, less than ``displacement_m`` from its start) give no sample and are counted.
+  The paper starts the first segment at the recording's first frame; any later start frame
+  up to that segment's end (a *phase*, :func:`segmentation_phases`) cuts the same drive into
+  other, equally valid segments (not in the paper; see the ``segment`` stage).
 * **planner**: one sample per recorded decision (frames whose decision marker is set), with the
   class the planner chose there.
 
@@ -101,23 +104,42 @@ def label_displacements(
 
 
 def segment_human_episode(
-    poses_xyyaw: np.ndarray, displacement_m: float, actions: ActionParams
+    poses_xyyaw: np.ndarray, displacement_m: float, actions: ActionParams, phase: int = 0
 ) -> Segmentation:
-    """Human episode -> decision samples by ``displacement_m`` segments (module docstring).
+    """Human episode -> decision samples by ``displacement_m`` segments (module docstring),
+    the first segment starting at frame ``phase`` (the paper's segmentation: 0). Indices are
+    frames of the whole episode.
 
     >>> poses = np.array([[0, 0, 0], [1, 0, 0], [2, 0, 0], [3, 1, 0], [4, 2, 0], [4.5, 2, 0]])
     >>> seg = segment_human_episode(poses, 2.0, ActionParams())
     >>> seg.start_index.tolist(), seg.end_index.tolist(), seg.action.tolist(), seg.tail_frames
     ([0, 2], [2, 4], [4, 6], 1)
+    >>> segment_human_episode(poses, 2.0, ActionParams(), phase=1).start_index.tolist()
+    [1]
     """
     poses = np.asarray(poses_xyyaw, dtype=np.float64)
-    starts, ends, tail = cut_by_displacement(poses[:, :2], displacement_m)
+    starts, ends, tail = cut_by_displacement(poses[phase:, :2], displacement_m)
+    starts, ends = starts + phase, ends + phase
     return Segmentation(
         start_index=starts,
         end_index=ends,
         action=label_displacements(poses, starts, ends, actions),
         tail_frames=tail,
     )
+
+
+def segmentation_phases(first: Segmentation) -> range:
+    """Every start frame that gives a different segmentation of the same drive: from the
+    recording's first frame up to (not including) the end of the first segment that starts
+    there; from that frame on the cuts would repeat the first segmentation's.
+
+    >>> poses = np.array([[0, 0, 0], [1, 0, 0], [2, 0, 0], [3, 1, 0], [4, 2, 0], [4.5, 2, 0]])
+    >>> segmentation_phases(segment_human_episode(poses, 2.0, ActionParams()))
+    range(0, 2)
+    """
+    if first.num_decisions == 0:
+        return range(1)
+    return range(int(first.end_index[0]))
 
 
 def select_planner_decisions(decision_mask: np.ndarray, waypoint_class: np.ndarray) -> Segmentation:

@@ -95,8 +95,8 @@ def test_disabled_augmentation_keeps_main_frames_only(tmp_path):
     run_stage(project, "segment")
     run_stage(project, "augment")
     train = read_episodes(tmp_path / "datasets" / SUITE / "human_train")
-    assert [ep.num_frames for ep in train] == [2, 2]
-    assert set(train[0].frames[FRAME_TYPE].ravel().tolist()) == {0}
+    assert [ep.num_frames for ep in train if ep.metadata.extra["segment_phase"] == 0] == [2, 2]
+    assert {t for ep in train for t in ep.frames[FRAME_TYPE].ravel().tolist()} == {0}
     planner_root = tmp_path / "datasets" / SUITE / "planner_train"
     planner = read_episodes(planner_root)
     assert [ep.num_frames for ep in planner] == [3, 1]

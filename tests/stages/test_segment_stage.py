@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from bcnav_pipeline.config import Params, SuiteParams
+from bcnav_pipeline.config import Params, SegmentParams, SuiteParams
 from bcnav_pipeline.constants import (
     ACTION,
     OBS_GOAL,
@@ -58,11 +58,11 @@ def straight_poses(n: int, step_m: float = 0.1, yaw: float = 0.0) -> np.ndarray:
     return np.stack([1 + d * math.cos(yaw), 1 + d * math.sin(yaw), np.full(n, yaw)], axis=1)
 
 
-def build_raw_project(root: Path, short_planner_decisions: int = 1) -> Project:
+def build_raw_project(root: Path, short_planner_decisions: int = 1, all_phases: bool = True) -> Project:
     """A project with planner_raw (2 episodes) and human_raw (2 episodes) for one suite; the
     second planner episode has ``short_planner_decisions`` decisions."""
-    params = Params(suites={SUITE: SuiteParams(train_world="simple_train",
-                                               test_world="simple_test")})
+    params = Params(suites={SUITE: SuiteParams(train_world="simple_train", test_world="simple_test")},
+                    segment=SegmentParams(all_phases=all_phases))
     planner = [
         _raw_episode(straight_poses(30), "planner", [3] * 10 + [5] * 10 + [4] * 10, [0, 10, 20]),
         _raw_episode(straight_poses(12), "planner", [8] * 12,
@@ -99,7 +99,8 @@ def test_segment_writes_one_frame_per_decision(segmented):
     assert planner[0].metadata.extra["decision_raw_frames"] == [0, 10, 20]
     assert planner[1].metadata.seed == 1 and planner[1].metadata.source == "planner"
 
-    human = read_episodes(root / "human_segments")
+    phases = read_episodes(root / "human_segments")
+    human = [ep for ep in phases if ep.metadata.extra["segment_phase"] == 0]
     assert [ep.num_frames for ep in human] == [2, 2]
     assert human[0].frames[ACTION].ravel().tolist() == [4, 4]
     assert human[0].metadata.extra["decision_raw_frames"] == [0, 20]
@@ -107,12 +108,28 @@ def test_segment_writes_one_frame_per_decision(segmented):
     assert human[1].frames[ACTION].ravel().tolist() == [4, 8]
     np.testing.assert_allclose(human[1].frames[OBS_STATE][1], [3.0, 1.0, 0.0], atol=1e-6)
     assert human[1].metadata.source == "csv" and human[1].metadata.task_id == "human_1"
+    # Every start frame before the first cut (raw frame 20) is a phase of its own drive.
+    of_first = [ep for ep in phases if ep.metadata.extra["raw_episode_index"] == 0]
+    assert [ep.metadata.extra["segment_phase"] for ep in of_first] == list(range(20))
+    assert all(ep.metadata.extra["decision_raw_frames"][0] == ep.metadata.extra["segment_phase"]
+               for ep in of_first)
+    assert of_first[5].metadata.extra["decision_raw_frames"] == [5, 25]
+    assert "segment_phase" not in planner[0].metadata.extra
+
+
+def test_all_phases_off_gives_the_papers_segmentation_only(tmp_path):
+    project = build_raw_project(tmp_path, all_phases=False)
+    run_stage(project, "segment")
+    human = read_episodes(tmp_path / "datasets" / SUITE / "human_segments")
+    assert [ep.metadata.extra["segment_phase"] for ep in human] == [0, 0]
+    assert [ep.frames[ACTION].ravel().tolist() for ep in human] == [[4, 4], [4, 8]]
 
 
 def test_segment_counts_dropped_tails_in_run_json(segmented):
     run = json.loads((segmented.root / "stages" / "segment" / "run.json").read_text())
     rec = run["records"]
     assert rec["simple.human.decisions"] == 4
+    assert rec["simple.human.samples"] > 4 * 10  # every phase's decisions
     # Human 1 drops its 1.0 m tail (10 frames); the bend ends exactly on a segment boundary.
     assert rec["simple.human.tails_dropped"] == 1
     assert rec["simple.human.tail_frames_dropped"] == 10
@@ -169,4 +186,4 @@ def test_new_human_data_recompute_only_the_human_units(tmp_path):
     for name in ("planner_segments", "planner_train"):
         assert {p.relative_to(data / name): p.stat().st_ino for p in (data / name).rglob("*")
                 if p.is_file()} == inodes[name]
-    assert len(read_episodes(data / "human_train")) == 1
+    assert {ep.metadata.extra["raw_episode_index"] for ep in read_episodes(data / "human_train")} == {0}
