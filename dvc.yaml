@@ -738,6 +738,7 @@ stages:
     - evaluate
     - train.seeds
     - train.finetune.mirror
+    - segment.all_phases
     outs:
     - reports/index.html:
         persist: true

@@ -118,6 +118,7 @@ def protocol(params: Params) -> dict[str, Any]:
         "start_jitter_m": ev.start_jitter_m,
         "lidar_noise_std_m": ev.lidar_noise_std_m,
         "finetune_mirror": params.train.finetune.mirror,
+        "segment_all_phases": params.segment.all_phases,
     }
 
 

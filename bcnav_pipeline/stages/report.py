@@ -80,7 +80,7 @@ def run(ctx: StageContext) -> None:
 
 STAGE = Stage(
     name="report",
-    params=("suites", "report", "evaluate", "train.seeds", "train.finetune.mirror"),
+    params=("suites", "report", "evaluate", "train.seeds", "train.finetune.mirror", "segment.all_phases"),
     inputs=_inputs,
     optional_inputs=lambda params: [STUDY_TRIALS],
     outputs=lambda params: [HTML, METRICS, HEADLINE, FIGURES],

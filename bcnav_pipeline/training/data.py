@@ -51,10 +51,9 @@ class PhaseChoice:
     each epoch trains on one phase of every demonstration, drawn afresh (uniformly), so an
     epoch is one pass over the demonstrations whichever phase it draws."""
 
-    episode_ids: torch.Tensor
-    episode_demo: torch.Tensor  # demonstration of each id in ``episodes``, sorted by it
-    episodes: torch.Tensor  # the unique episode ids, grouped by demonstration
-    demo_start: torch.Tensor  # first position in ``episodes`` of each demonstration
+    episode_ids: torch.Tensor  # of every row
+    phases: torch.Tensor  # the episode ids, grouped by demonstration
+    demo_start: torch.Tensor  # first position in ``phases`` of each demonstration
     demo_count: torch.Tensor  # phases of each demonstration
 
     @classmethod
@@ -62,30 +61,19 @@ class PhaseChoice:
         """The choice for ``table``; ``None`` when every demonstration has one episode."""
         if table.demo_ids is None or len(table) == 0:
             return None
-        episodes, first_row = _first_rows(table.episode_ids)
-        demo = table.demo_ids[first_row]
+        episodes, rows = torch.unique_consecutive(table.episode_ids, return_counts=True)
+        demo = table.demo_ids[torch.cumsum(rows, 0) - rows]  # of each episode (its first row)
         order = torch.argsort(demo, stable=True)
-        episodes, demo = episodes[order], demo[order]
-        _, counts = torch.unique_consecutive(demo, return_counts=True)
+        _, counts = torch.unique_consecutive(demo[order], return_counts=True)
         if int(counts.max()) == 1:
             return None
-        starts = torch.cumsum(counts, 0) - counts
-        return cls(table.episode_ids, demo, episodes, starts, counts)
+        return cls(table.episode_ids, episodes[order], torch.cumsum(counts, 0) - counts, counts)
 
     def rows(self, generator: torch.Generator) -> torch.Tensor:
         """Row indices of one drawn phase per demonstration (in row order)."""
         draw = torch.rand(len(self.demo_count), generator=generator, dtype=torch.float64)
         pick = self.demo_start + torch.clamp((draw * self.demo_count).long(), max=self.demo_count - 1)
-        return torch.nonzero(torch.isin(self.episode_ids, self.episodes[pick])).reshape(-1)
-
-
-def _first_rows(episode_ids: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
-    """The unique episode ids (sorted) and the first row of each."""
-    episodes, inverse = torch.unique(episode_ids, return_inverse=True)
-    rows = torch.arange(len(episode_ids))
-    first = torch.full((len(episodes),), len(episode_ids), dtype=torch.int64)
-    first.scatter_reduce_(0, inverse, rows, reduce="amin")
-    return episodes, first
+        return torch.nonzero(torch.isin(self.episode_ids, self.phases[pick])).reshape(-1)
 
 
 def table_from_frames(

@@ -2,9 +2,17 @@
 
 from __future__ import annotations
 
+import csv
+import json
+import shutil
+from dataclasses import replace
+
 import torch
+from data_factories import KIND_FEATURES, make_episodes
 from test_pretrain_stage import make_training_project, open_training_project
 
+from bcnav_pipeline.constants import RAW_EPISODE_INDEX_KEY, SEGMENT_PHASE_KEY
+from bcnav_pipeline.data.writer import write_dataset
 from bcnav_pipeline.pipeline import run_stage
 from bcnav_pipeline.training import load_checkpoint
 
@@ -44,8 +52,6 @@ def test_finetune_starts_from_pretrain_and_trains_every_method(tmp_path):
 
 
 def test_finetune_trains_every_method_on_the_demos_and_their_mirror_images(tmp_path):
-    import json
-
     root = make_training_project(tmp_path / "p")
     rows = {}
     for mirror in ("false", "true"):
@@ -61,3 +67,25 @@ def test_finetune_trains_every_method_on_the_demos_and_their_mirror_images(tmp_p
         assert rows["true", method] == 2 * rows["false", method], method
     pretrained = json.loads((root / "stages/pretrain/simple/bc/seed-0/config.json").read_text())
     assert pretrained["extra"]["mirrored"] is False
+
+
+
+def test_finetune_draws_one_segmentation_phase_of_each_demonstration_per_epoch(tmp_path):
+    root = make_training_project(tmp_path / "p")
+    # Two demonstrations, each cut at two phases: episodes of 5 and 6, and of 7 and 8 samples.
+    episodes = [replace(ep, metadata=replace(ep.metadata, extra={RAW_EPISODE_INDEX_KEY: i // 2,
+                                                                 SEGMENT_PHASE_KEY: i % 2}))
+                for i, ep in enumerate(make_episodes("train", 4, 5, ("scripted",)))]
+    human_train = root / "datasets/simple/human_train"
+    shutil.rmtree(human_train)
+    write_dataset(human_train, "test/human_train", 10, KIND_FEATURES["train"](), episodes,
+                  provenance={"stage": "test", "params": {}, "git_sha": "0" * 40})
+    project = open_training_project(root, "train.seeds=[0]", "train.finetune.mirror=false",
+                                    "train.finetune.epochs=3", "train.methods=[bc]")
+    run_stage(project, "pretrain")
+    assert run_stage(project, "finetune").status == "ran"
+    folder = root / "stages/finetune/simple/bc/seed-0"
+    with open(folder / "log.csv") as handle:
+        samples = [int(row["samples"]) for row in csv.DictReader(handle)]
+    assert len(samples) == 3 and set(samples) <= {5 + 7, 5 + 8, 6 + 7, 6 + 8}
+    assert json.loads((folder / "config.json").read_text())["extra"]["train_rows"] == 26
