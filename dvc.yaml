@@ -564,6 +564,7 @@ stages:
     - bcnav_pipeline/evaluation/clearance.py
     - bcnav_pipeline/evaluation/controllers.py
     - bcnav_pipeline/evaluation/episodes.py
+    - bcnav_pipeline/evaluation/files.py
     - bcnav_pipeline/evaluation/methods.py
     - bcnav_pipeline/evaluation/metrics.py
     - bcnav_pipeline/evaluation/parts.py
@@ -612,10 +613,6 @@ stages:
     - bcnav_pipeline/policies/processor_base.py
     - bcnav_pipeline/policies/registry.py
     - bcnav_pipeline/portability.py
-    - bcnav_pipeline/report/__init__.py
-    - bcnav_pipeline/report/loaders.py
-    - bcnav_pipeline/report/templates/report.css
-    - bcnav_pipeline/report/templates/report.html.jinja
     - bcnav_pipeline/sim/__init__.py
     - bcnav_pipeline/sim/kinematic.py
     - bcnav_pipeline/sim/robot.py
@@ -706,6 +703,7 @@ stages:
     - bcnav_pipeline/evaluation/claims.py
     - bcnav_pipeline/evaluation/clearance.py
     - bcnav_pipeline/evaluation/comparisons.py
+    - bcnav_pipeline/evaluation/files.py
     - bcnav_pipeline/evaluation/human_reference.py
     - bcnav_pipeline/evaluation/methods.py
     - bcnav_pipeline/evaluation/metrics.py

@@ -124,4 +124,5 @@ def test_later_layers_win(tmp_path):
 
 def test_slice_takes_dotted_keys():
     params = Params()
-    assert params.slice(["generate.seed", "segment"]) == {"generate.seed": 0, "segment": {"displacement_m": 2.0, "all_phases": True}}
+    assert params.slice(["generate.seed", "segment"]) == {
+        "generate.seed": 0, "segment": {"displacement_m": 2.0, "all_phases": True}}

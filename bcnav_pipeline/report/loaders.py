@@ -11,51 +11,12 @@ import logging
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-import pandas as pd
-
 from bcnav_pipeline.config import Params
-from bcnav_pipeline.constants import OBS_STATE
-from bcnav_pipeline.evaluation.trials import validate_trials
 
 logger = logging.getLogger(__name__)
 
 DATASET_NAMES = ("planner_raw", "human_raw", "human_eval_raw", "planner_segments",
                  "human_segments", "planner_train", "human_train", "eval_rollouts")
-
-
-def trials_path(suite: str) -> str:
-    """Where ``evaluate`` writes a suite's trials table (relative to the project root)."""
-    return f"stages/evaluate/{suite}/trials.parquet"
-
-
-def human_eval_path(suite: str) -> str:
-    return f"datasets/{suite}/human_eval_raw"
-
-
-def load_trials(path: Path) -> pd.DataFrame:
-    """A trials parquet file, validated (see :mod:`bcnav_pipeline.evaluation.trials`)."""
-    try:
-        df = pd.read_parquet(path)
-    except (OSError, ValueError) as exc:
-        raise ValueError(f"{path}: cannot read the trials table: {exc}") from None
-    return validate_trials(df, source=str(path))
-
-
-def load_human_demos(dataset_root: Path) -> dict[tuple[str, str], list[np.ndarray]]:
-    """(world, task_id) -> xy paths (T, 2) [m] of every episode in a LeRobot dataset (the
-    ``observation.state`` x, y columns), episodes in dataset order."""
-    from bcnav_pipeline.data.reader import read_episodes
-
-    demos: dict[tuple[str, str], list[np.ndarray]] = {}
-    for episode in read_episodes(Path(dataset_root), keys=[OBS_STATE]):
-        meta = episode.metadata
-        if meta.task_id is None:
-            continue
-        xy = np.asarray(episode.frames[OBS_STATE], dtype=np.float64)[:, :2]
-        if len(xy) >= 2:
-            demos.setdefault((meta.world, meta.task_id), []).append(xy)
-    return demos
 
 
 def dataset_summaries(root: Path, suites: list[str]) -> list[dict[str, Any]]:

@@ -38,7 +38,7 @@ from bcnav_pipeline.evaluation.trials import trials_frame
 from bcnav_pipeline.evaluation.worker import TrialRollout, run_job
 from bcnav_pipeline.parallel import JobRunner, ResultStore, map_resumable
 from bcnav_pipeline.pipeline import Stage, StageContext, StageInputError
-from bcnav_pipeline.report.loaders import human_eval_path, load_human_demos, trials_path
+from bcnav_pipeline.evaluation.files import human_eval_path, load_human_demos, trials_path
 from bcnav_pipeline.training.checkpoint import CheckpointError
 from bcnav_pipeline.training.layout import phase_dir
 

@@ -15,6 +15,7 @@ import json
 
 import pandas as pd
 
+from bcnav_pipeline.evaluation import files
 from bcnav_pipeline.pipeline import Stage, StageContext, StageInputError
 from bcnav_pipeline.pipeline.provenance import git_dirty, git_sha, package_versions
 from bcnav_pipeline.report import loaders
@@ -30,7 +31,7 @@ FIGURES = "reports/figures"
 
 def _inputs(params) -> list[str]:
     return [p for suite in params.suites
-            for p in (loaders.trials_path(suite), loaders.human_eval_path(suite))]
+            for p in (files.trials_path(suite), files.human_eval_path(suite))]
 
 
 def run(ctx: StageContext) -> None:
@@ -39,8 +40,8 @@ def run(ctx: StageContext) -> None:
     tables, demos, worlds = [], {}, {}
     for suite, pair in p.suites.items():
         try:
-            tables.append(loaders.load_trials(ctx.input_path(loaders.trials_path(suite))))
-            demos.update(loaders.load_human_demos(ctx.input_path(loaders.human_eval_path(suite))))
+            tables.append(files.load_trials(ctx.input_path(files.trials_path(suite))))
+            demos.update(files.load_human_demos(ctx.input_path(files.human_eval_path(suite))))
             for name in (pair.train_world, pair.test_world):
                 worlds[name] = load_world(name, robot=p.sim.robot)
         except (ValueError, WorldFileError) as exc:

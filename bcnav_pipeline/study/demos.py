@@ -42,7 +42,7 @@ from bcnav_pipeline.evaluation import methods
 from bcnav_pipeline.pipeline import Project, RunResult, StageInputError, run_all, run_stage
 from bcnav_pipeline.pipeline.context import ProgressFactory, log_progress
 from bcnav_pipeline.pipeline.outputs import write_json_atomic
-from bcnav_pipeline.report.loaders import load_trials, trials_path
+from bcnav_pipeline.evaluation.files import load_trials, trials_path
 from bcnav_pipeline.report.study import STUDY_COUNT_COLUMN, STUDY_TRIALS
 
 log = logging.getLogger(__name__)

@@ -2,8 +2,9 @@
 
 Batch-size-``B`` mini-batch Adam over tensors held in memory. Per epoch the rows (or one
 segmentation phase of each demonstration) are drawn and shuffled with a generator seeded from
-``(seed, epoch)`` and dropout draws from the global RNG reseeded the same way, so a run is deterministic on CPU and a resumed run (model + optimizer state
-restored, ``start_epoch`` set) reproduces the uninterrupted one exactly.
+``(seed, epoch)`` and dropout draws from the global RNG reseeded the same way, so a run is
+deterministic on CPU and a resumed run (model + optimizer state restored, ``start_epoch`` set)
+reproduces the uninterrupted one exactly.
 
 Speed (measured by ``bcnav bench train``): where the policy has a hand-written step
 (:mod:`bcnav_pipeline.policies.hand_step`: forward and backward without autograd, the same loss

@@ -108,7 +108,8 @@ def test_stage_provenance_names_stage_and_params_slice_only(tmp_path):
     )
     provenance = stage_provenance(ctx, suite="simple")
     assert provenance["stage"] == "segment" and provenance["suite"] == "simple"
-    assert provenance["params"] == {"segment": {"displacement_m": 2.0, "all_phases": True}, "actions.radius_m": 2.0}
+    assert provenance["params"] == {"segment": {"displacement_m": 2.0, "all_phases": True},
+                                    "actions.radius_m": 2.0}
     assert "git_sha" not in provenance  # a fact of the run (run.json), not of the data
     json.dumps(provenance)
 

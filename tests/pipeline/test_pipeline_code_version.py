@@ -76,6 +76,9 @@ def test_editing_a_reached_module_makes_the_stage_stale(package_copy, rel, must_
 def test_only_the_stages_that_reach_a_module_go_stale(package_copy):
     assert stale_after_editing(package_copy, "viz/maps.py") == {"report"}
     assert stale_after_editing(package_copy, "stages/report.py") == {"report"}
+    # the report's page and its loaders are the report's alone: rewording it re-evaluates nothing
+    assert stale_after_editing(package_copy, "report/templates/report.html.jinja") == {"report"}
+    assert stale_after_editing(package_copy, "report/loaders.py") == {"report"}
 
 
 @pytest.mark.parametrize(

@@ -186,4 +186,5 @@ def test_new_human_data_recompute_only_the_human_units(tmp_path):
     for name in ("planner_segments", "planner_train"):
         assert {p.relative_to(data / name): p.stat().st_ino for p in (data / name).rglob("*")
                 if p.is_file()} == inodes[name]
-    assert {ep.metadata.extra["raw_episode_index"] for ep in read_episodes(data / "human_train")} == {0}
+    human_train = read_episodes(data / "human_train")
+    assert {ep.metadata.extra["raw_episode_index"] for ep in human_train} == {0}
