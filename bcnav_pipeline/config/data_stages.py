@@ -107,8 +107,8 @@ class SegmentParams(Section):
     all_phases: bool = Field(
         True,
         description="Human demonstrations: cut every drive from each start frame up to its first "
-        "segment's end (one decision episode per phase; training draws one phase per "
-        "demonstration each epoch), instead of from its first frame only (the paper; not in it).",
+        "segment's end, one decision episode per phase, and train on one drawn phase per "
+        "demonstration each epoch (not in the paper); false: from the first frame only (the paper).",
     )
 
 
