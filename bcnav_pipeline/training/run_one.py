@@ -267,7 +267,12 @@ def demonstration_of(episodes: list[Episode]) -> list[int] | None:
     extras = [episode.metadata.extra for episode in episodes]
     if not extras or any(SEGMENT_PHASE_KEY not in extra for extra in extras):
         return None
-    return [int(extra[RAW_EPISODE_INDEX_KEY]) for extra in extras]
+    for index, extra in enumerate(extras):
+        if not isinstance(extra.get(RAW_EPISODE_INDEX_KEY), int):
+            raise TrainingDataError(f"episode {index}: a segmentation phase needs an integer "
+                                    f"{RAW_EPISODE_INDEX_KEY!r} in its metadata, got "
+                                    f"{extra.get(RAW_EPISODE_INDEX_KEY)!r}")
+    return [extra[RAW_EPISODE_INDEX_KEY] for extra in extras]
 
 
 def load_table(data_root: Path, method: str) -> FrameTable:

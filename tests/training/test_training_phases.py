@@ -10,7 +10,7 @@ import torch
 from bcnav_pipeline.benchmarks.synthetic_data import decision_episodes
 from bcnav_pipeline.constants import RAW_EPISODE_INDEX_KEY, SEGMENT_PHASE_KEY
 from bcnav_pipeline.training import LoopSettings, split_by_episode, table_from_frames, train_method
-from bcnav_pipeline.training.data import PhaseChoice
+from bcnav_pipeline.training.data import PhaseChoice, TrainingDataError
 from bcnav_pipeline.training.loop import epoch_batches
 from bcnav_pipeline.training.mirror import with_mirror_images
 from bcnav_pipeline.training.run_one import demonstration_of
@@ -90,6 +90,9 @@ def test_demonstrations_come_from_the_segment_stages_metadata():
     unphased = [replace(ep, metadata=replace(ep.metadata, extra={RAW_EPISODE_INDEX_KEY: i}))
                 for i, ep in enumerate(_episodes(2))]
     assert demonstration_of(unphased) is None
+    orphan = [replace(ep, metadata=replace(ep.metadata, extra={SEGMENT_PHASE_KEY: 0})) for ep in _episodes(1)]
+    with pytest.raises(TrainingDataError, match="episode 0: a segmentation phase needs an integer"):
+        demonstration_of(orphan)
 
 
 def _episodes(n: int):
