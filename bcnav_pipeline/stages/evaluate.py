@@ -23,6 +23,7 @@ import numpy as np
 from bcnav_pipeline.config import EvaluateParams, Params
 from bcnav_pipeline.data import stage_provenance, write_dataset
 from bcnav_pipeline.evaluation.episodes import ROLLOUT_FEATURES, rollout_episode
+from bcnav_pipeline.evaluation.files import human_eval_path, load_human_demos, trials_path
 from bcnav_pipeline.evaluation.metrics import average_demonstration
 from bcnav_pipeline.evaluation.parts import part_path, read_part, units_dir, write_part
 from bcnav_pipeline.evaluation.plan import (
@@ -38,7 +39,6 @@ from bcnav_pipeline.evaluation.trials import trials_frame
 from bcnav_pipeline.evaluation.worker import TrialRollout, run_job
 from bcnav_pipeline.parallel import JobRunner, ResultStore, map_resumable
 from bcnav_pipeline.pipeline import Stage, StageContext, StageInputError
-from bcnav_pipeline.evaluation.files import human_eval_path, load_human_demos, trials_path
 from bcnav_pipeline.training.checkpoint import CheckpointError
 from bcnav_pipeline.training.layout import phase_dir
 
