@@ -109,6 +109,7 @@ train:
   - bojarski
   - pfeiffer
   - bc_human_only
+  - bc_separate
   seeds:
   - 0
   - 1
@@ -147,6 +148,7 @@ evaluate:
   - bc_pretrain_only
   - bc_human_only
   - bc_masked
+  - bc_separate
   - human_route
   decision_time_s: 4.0
   path_resample_points: 200

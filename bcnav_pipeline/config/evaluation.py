@@ -22,10 +22,10 @@ class EvaluateParams(Section):
     workers: int = Field(2, ge=1, description="Processes in the pool (executor process).")
     methods: list[
         Literal["bc", "bojarski", "pfeiffer", "planner", "bc_pretrain_only", "bc_human_only",
-                "bc_masked", "human_route"]
+                "bc_masked", "bc_separate", "human_route"]
     ] = Field(
         default_factory=lambda: ["bc", "bojarski", "pfeiffer", "planner", "bc_pretrain_only",
-                                 "bc_human_only", "bc_masked", "human_route"],
+                                 "bc_human_only", "bc_masked", "bc_separate", "human_route"],
         description="Methods evaluated: bc (proposed), the baselines, the extra rows, and the "
         "human route followed through the waypoint action layer (a reference).",
     )

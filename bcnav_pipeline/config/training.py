@@ -40,8 +40,8 @@ class TrainPhaseParams(Section):
 class TrainParams(Section):
     """Stages pretrain and finetune (paper §3.4, §4.2)."""
 
-    methods: list[Literal["bc", "bojarski", "pfeiffer", "bc_human_only"]] = Field(
-        default_factory=lambda: ["bc", "bojarski", "pfeiffer", "bc_human_only"],
+    methods: list[Literal["bc", "bojarski", "pfeiffer", "bc_human_only", "bc_separate"]] = Field(
+        default_factory=lambda: ["bc", "bojarski", "pfeiffer", "bc_human_only", "bc_separate"],
         description="Methods to train.",
     )
     seeds: list[int] = Field(

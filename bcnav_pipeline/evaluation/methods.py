@@ -3,8 +3,10 @@
 ``bc`` is the proposed method; ``bojarski`` and ``pfeiffer`` are the paper's baselines (the
 family of Welch t-tests that Fig. 4 marks with ***). The extra rows are references and
 ablations: the classical planner alone, ``bc`` straight from pretraining (no fine-tuning),
-``bc`` trained on the human demonstrations only, and ``bc`` with the action mask that never
-sends a waypoint inside the inflated obstacles (the paper's suggested fix, §5).
+``bc`` trained on the human demonstrations only, ``bc`` with the action mask that never sends a
+waypoint inside the inflated obstacles (the paper's suggested fix, §5), and ``bc_separate``,
+the other reading of the paper's network (one conv branch per feature instead of one
+convolution over lidar and semantics), trained and evaluated like ``bc``.
 
 ``human_route`` is a reference, not a method: the planner demonstrator's rule (paper §3.4.1)
 with the task's average held-out human demonstration in place of the global plan. It is what
@@ -24,12 +26,13 @@ PLANNER = "planner"
 BC_PRETRAIN_ONLY = "bc_pretrain_only"
 BC_HUMAN_ONLY = "bc_human_only"
 BC_MASKED = "bc_masked"
+BC_SEPARATE = "bc_separate"
 HUMAN_ROUTE = "human_route"
 #: The held-out human demonstrations, summarised like a method: the reference row.
 HUMAN = "human"
 
 BASELINES: tuple[str, ...] = (BOJARSKI, PFEIFFER)
-EXTRA_ROWS: tuple[str, ...] = (PLANNER, BC_PRETRAIN_ONLY, BC_HUMAN_ONLY, BC_MASKED, HUMAN_ROUTE)
+EXTRA_ROWS: tuple[str, ...] = (PLANNER, BC_PRETRAIN_ONLY, BC_HUMAN_ONLY, BC_MASKED, BC_SEPARATE, HUMAN_ROUTE)
 ALL_METHODS: tuple[str, ...] = (PROPOSED, *BASELINES, *EXTRA_ROWS)
 #: Rows of the report in order: the methods, then the human reference.
 ALL_ROWS: tuple[str, ...] = (*ALL_METHODS, HUMAN)
@@ -47,6 +50,7 @@ DISPLAY_NAMES: dict[str, str] = {
     BC_PRETRAIN_ONLY: "BC, no fine-tuning",
     BC_HUMAN_ONLY: "BC, human data only",
     BC_MASKED: "BC + obstacle mask",
+    BC_SEPARATE: "BC, separate conv branches",
     HUMAN_ROUTE: "Human route via waypoints (reference)",
     HUMAN: "Held-out humans (reference)",
 }

@@ -31,6 +31,7 @@ CHECKPOINT_OF: dict[str, tuple[str, str] | None] = {
     methods.BC_MASKED: ("finetune", "bc"),
     methods.BC_PRETRAIN_ONLY: ("pretrain", "bc"),
     methods.BC_HUMAN_ONLY: ("finetune", "bc_human_only"),
+    methods.BC_SEPARATE: ("finetune", "bc_separate"),
     methods.BOJARSKI: ("finetune", "bojarski"),
     methods.PFEIFFER: ("finetune", "pfeiffer"),
     methods.PLANNER: None,

@@ -35,6 +35,7 @@ class HandStep(Protocol):
 
 
 def set_grads(params: list[torch.nn.Parameter], grads: list[torch.Tensor]) -> None:
-    """``param.grad = grad`` for each pair (what ``backward`` would leave behind)."""
+    """``param.grad = grad`` for each pair (what ``backward`` would leave behind: a contiguous
+    gradient; fused Adam reads a strided one as if it were contiguous)."""
     for param, grad in zip(params, grads, strict=True):
-        param.grad = grad
+        param.grad = grad.contiguous()

@@ -105,6 +105,18 @@ register_method(
 )
 register_method(
     MethodSpec(
+        name="bc_separate",
+        data_rate="decision",
+        pretrained=True,
+        init_from="bc_separate",
+        config=f"{_BC}.configuration_bc:BCSeparateConfig",
+        model=f"{_BC}.modeling_bc:BCModel",
+        processor=f"{_BC}.processor_bc:BCProcessor",
+        description="Ablation: bc with one conv branch per feature instead of one over both.",
+    )
+)
+register_method(
+    MethodSpec(
         name="bc_human_only",
         data_rate="decision",
         pretrained=False,

@@ -34,6 +34,7 @@ METHOD_COLORS: dict[str, str] = {
     methods.BC_PRETRAIN_ONLY: "#b99ad0",
     methods.BC_HUMAN_ONLY: "#d0608f",
     methods.BC_MASKED: "#2d5fa8",
+    methods.BC_SEPARATE: "#3fa0a0",
     methods.HUMAN_ROUTE: "#8c6d31",
 }
 HUMAN_COLOR = "#111111"

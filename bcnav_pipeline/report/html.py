@@ -26,7 +26,7 @@ if TYPE_CHECKING:
 
 DASH = Markup("&ndash;")
 HEADLINE_ROWS = (methods.PROPOSED, *methods.BASELINES, methods.PLANNER, methods.BC_PRETRAIN_ONLY,
-                 methods.HUMAN_ROUTE, methods.HUMAN)
+                 methods.BC_SEPARATE, methods.HUMAN_ROUTE, methods.HUMAN)
 #: The protocol facts the page states (a missing one shows as a dash).
 PROTOCOL_KEYS = ("success_radius_m", "max_decisions", "decision_time_s", "baseline_time_budget_s",
                  "trials_per_task", "training_seeds", "evaluation_seed", "finetune_mirror",

@@ -1,8 +1,8 @@
 """Stage ``finetune``: the human update (paper §3.4.2), plus the ``bc_human_only`` ablation.
 
 Each pretrained method starts from ``stages/pretrain/<suite>/<method>/seed-<k>/`` and trains on
-``datasets/<suite>/human_train`` (bc) or ``human_raw`` (baselines); ``bc_human_only`` trains the
-bc model from scratch on ``human_train`` with the same schedule ->
+``datasets/<suite>/human_train`` (bc, bc_separate) or ``human_raw`` (baselines);
+``bc_human_only`` trains the bc model from scratch on ``human_train`` with the same schedule ->
 ``stages/finetune/<suite>/<method>/seed-<k>/``.
 """
 

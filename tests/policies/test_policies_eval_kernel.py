@@ -4,6 +4,8 @@ evaluation chooser uses it; it is a snapshot of the weights; bad shapes fail cle
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 import torch
@@ -19,9 +21,9 @@ STATS = {OBS_LIDAR_STACK: {"mean": [4.2], "std": [2.7]},
          OBS_DISTANCE_STACK: {"mean": [6.5], "std": [3.1]}}
 
 
-def _policy(seed: int = 0):
+def _policy(seed: int = 0, **config):
     torch.manual_seed(seed)
-    policy = make_policy("bc", default_config("bc"), stats=STATS)
+    policy = make_policy("bc", dataclasses.replace(default_config("bc"), **config), stats=STATS)
     with torch.no_grad():  # livelier weights than the default init: logits far from ties
         for p in policy.model.parameters():
             p.mul_(3.0)
@@ -44,8 +46,9 @@ def _torch_logits(policy, stacked) -> np.ndarray:
     return out.reshape(-1).numpy()
 
 
-def test_logits_and_class_match_the_torch_model():
-    policy = _policy()
+@pytest.mark.parametrize("joint_channels", [False, True])
+def test_logits_and_class_match_the_torch_model(joint_channels):
+    policy = _policy(joint_channels=joint_channels)
     kernel = policy.eval_kernel()
     assert isinstance(kernel, eval_kernel_bc.BCEvalKernel)
     agreed = 0
@@ -96,6 +99,11 @@ def test_wrong_shapes_and_non_scalar_stats_fail_clearly():
     policy.processor.stats = {**STATS, OBS_LIDAR_STACK: {"mean": [1.0, 2.0], "std": [1.0, 1.0]}}
     with pytest.raises(ValueError, match="stat 'observation.lidar_stack' mean: expected one value"):
         policy.eval_kernel()
+
+
+def test_only_the_hidden_layer_variant_is_evaluated_through_torch():
+    assert _policy(hidden_units=16).eval_kernel() is None
+    assert _policy(joint_channels=True).eval_kernel() is not None
 
 
 def test_the_baselines_have_no_kernel():

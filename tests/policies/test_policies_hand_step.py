@@ -49,6 +49,7 @@ def assert_matches_autograd(model, inputs, target, seed=5):
     names = [name for name, _ in model.named_parameters()]
     for name, param, grad in zip(names, model.parameters(), grads):
         assert param.grad is not None and param.grad.shape == param.shape, name
+        assert param.grad.is_contiguous(), name  # as backward leaves it (fused Adam needs it)
         scale = float(grad.abs().max())
         assert scale > 0, name
         torch.testing.assert_close(param.grad, grad, rtol=1e-4, atol=1e-5 * scale, msg=name)
@@ -64,6 +65,15 @@ def test_bc_hand_step_matches_autograd(dropout, batch):
     assert_matches_autograd(model, inputs, target)
 
 
+@pytest.mark.parametrize("stack", [2, 3])
+def test_bc_hand_step_covers_joint_channels(stack):
+    torch.manual_seed(4)
+    model = BCModel(BCConfig(joint_channels=True, stack_size=stack, kernel_size=3 if stack == 3 else 5))
+    assert model.conv.groups == 1
+    inputs, target = random_batch(seed=6, stack=stack)
+    assert_matches_autograd(model, inputs, target)
+
+
 def test_bc_hand_step_covers_other_kernel_and_stack_sizes():
     torch.manual_seed(2)
     model = BCModel(BCConfig(kernel_size=3, stack_size=3, conv_units=8))
@@ -73,7 +83,6 @@ def test_bc_hand_step_covers_other_kernel_and_stack_sizes():
 
 def test_bc_variants_the_hand_step_does_not_cover_train_with_autograd():
     assert BCModel(BCConfig(pool_size=3)).hand_step() is None
-    assert BCModel(BCConfig(joint_channels=True)).hand_step() is None
     assert BCModel(BCConfig(hidden_units=16)).hand_step() is None
     assert BCModel(BCConfig()).hand_step() is not None
 

@@ -6,7 +6,7 @@ import pytest
 import torch
 
 from bcnav_pipeline.policies import default_config, make_policy
-from bcnav_pipeline.policies.bc.configuration_bc import BCConfig
+from bcnav_pipeline.policies.bc.configuration_bc import BCConfig, BCSeparateConfig
 from bcnav_pipeline.policies.bc.modeling_bc import BCModel
 from bcnav_pipeline.policies.bojarski.configuration_bojarski import BojarskiConfig
 from bcnav_pipeline.policies.bojarski.modeling_bojarski import BojarskiModel
@@ -26,23 +26,45 @@ def test_bc_layer_shapes():
     x = torch.cat((lidar, semantic), dim=1)
     assert x.shape == (B, 4, 72)  # lidar stack (m=2) + semantic stack (m=2) as channels
     conv = model.conv(x)
-    assert conv.shape == (B, 128, 72)  # 2 branches x 64 units, circular padding keeps 72
+    assert model.conv.groups == 1  # one convolution over both features (joint channels)
+    assert conv.shape == (B, 64, 72)  # 64 units, circular padding keeps 72
     pooled = model.pool(conv)
-    assert pooled.shape == (B, 128, 36)  # max pool 2
+    assert pooled.shape == (B, 64, 36)  # max pool 2
     relu = model.relu(pooled)
-    assert relu.shape == (B, 128, 36)
-    assert model.dropout(relu).shape == (B, 128, 36)
+    assert relu.shape == (B, 64, 36)
+    assert model.dropout(relu).shape == (B, 64, 36)
     flat = model.flatten(relu)
-    assert flat.shape == (B, 4608)  # 2 * 64 * 36
-    assert model.branches(lidar, semantic).shape == (B, 4608)
+    assert flat.shape == (B, 2304)  # 64 * 36
+    assert model.branches(lidar, semantic).shape == (B, 2304)
     # + stacked bearing 2 x 20 + stacked distance 2
-    assert BCModel.feature_size(BCConfig()) == 4608 + 40 + 2 == 4650
+    assert BCModel.feature_size(BCConfig()) == 2304 + 40 + 2 == 2346
     out = model(lidar, semantic, torch.rand(B, 2, 20), torch.rand(B, 2))
     assert out.shape == (B, 9)
 
 
+def test_bc_separate_layer_shapes():
+    model = BCModel(BCSeparateConfig()).eval()
+    lidar, semantic = torch.rand(B, 2, 72), torch.rand(B, 2, 72)
+    assert model.conv.groups == 2
+    assert model.conv(torch.cat((lidar, semantic), dim=1)).shape == (B, 128, 72)  # 2 branches x 64
+    assert model.branches(lidar, semantic).shape == (B, 4608)  # 2 * 64 * 36
+    assert BCModel.feature_size(BCSeparateConfig()) == 4608 + 40 + 2 == 4650
+    assert model(lidar, semantic, torch.rand(B, 2, 20), torch.rand(B, 2)).shape == (B, 9)
+
+
 def test_bc_parameter_count():
     model = BCModel(BCConfig())
+    # Conv1d(4 -> 64, k=5): 64 * 4 * 5 weights + 64 biases
+    conv = 64 * 4 * 5 + 64
+    assert n_params(model.conv) == conv == 1344
+    # dense: 2346 inputs -> 9 classes
+    head = 2346 * 9 + 9
+    assert n_params(model.head) == head == 21123
+    assert n_params(model) == conv + head == 22467
+
+
+def test_bc_separate_parameter_count():
+    model = BCModel(BCSeparateConfig())
     # per branch: Conv1d(2 -> 64, k=5): 64 * 2 * 5 weights + 64 biases = 704 (grouped: 2 x 704)
     conv = 2 * (64 * 2 * 5 + 64)
     assert n_params(model.conv) == conv == 1408
@@ -52,8 +74,21 @@ def test_bc_parameter_count():
     assert n_params(model) == conv + head == 43267
 
 
-def test_bc_grouped_conv_equals_two_separate_branches():
+def test_bc_joint_units_see_lidar_and_semantics():
     model = BCModel(BCConfig(dropout=0.0)).eval()
+    lidar, semantic = torch.rand(3, 2, 72), torch.rand(3, 2, 72)
+    w, b = model.conv.weight, model.conv.bias
+    y = torch.nn.functional.conv1d(torch.nn.functional.pad(torch.cat((lidar, semantic), dim=1), (2, 2),
+                                                           mode="circular"), w, b)
+    expected = torch.nn.functional.max_pool1d(torch.relu(y), 2).flatten(1)
+    torch.testing.assert_close(model.branches(lidar, semantic), expected, rtol=0, atol=1e-6)
+    a = model.branches(lidar, semantic)
+    assert not torch.allclose(a, model.branches(torch.rand(3, 2, 72), semantic))
+    assert not torch.allclose(a, model.branches(lidar, torch.rand(3, 2, 72)))
+
+
+def test_bc_grouped_conv_equals_two_separate_branches():
+    model = BCModel(BCSeparateConfig(dropout=0.0)).eval()
     lidar, semantic = torch.rand(3, 2, 72), torch.rand(3, 2, 72)
     w, b = model.conv.weight, model.conv.bias
 
@@ -65,8 +100,8 @@ def test_bc_grouped_conv_equals_two_separate_branches():
     torch.testing.assert_close(model.branches(lidar, semantic), expected, rtol=0, atol=1e-6)
 
 
-def test_bc_semantic_branch_ignores_lidar():
-    model = BCModel(BCConfig(dropout=0.0)).eval()
+def test_bc_separate_semantic_branch_ignores_lidar():
+    model = BCModel(BCSeparateConfig(dropout=0.0)).eval()
     semantic = torch.rand(2, 2, 72)
     a = model.branches(torch.zeros(2, 2, 72), semantic)
     b = model.branches(torch.rand(2, 2, 72), semantic)
@@ -118,7 +153,8 @@ def test_bojarski_layer_shapes_and_count():
 
 
 @pytest.mark.parametrize(
-    "method,count", [("bc", 43267), ("bc_human_only", 43267), ("bojarski", 53662), ("pfeiffer", 369602)]
+    "method,count",
+    [("bc", 22467), ("bc_human_only", 22467), ("bc_separate", 43267), ("bojarski", 53662), ("pfeiffer", 369602)],
 )
 def test_registered_methods_build_with_defaults(method, count):
     policy = make_policy(method, default_config(method), stats={})

@@ -16,6 +16,17 @@ def test_registered_methods():
     assert get_method("pfeiffer").data_rate == "control"
     assert get_method("bc_human_only").pretrained is False and get_method("bc_human_only").init_from is None
     assert get_method("bc").init_from == "bc"
+    assert get_method("bc_separate").pretrained is True and get_method("bc_separate").init_from == "bc_separate"
+
+
+def test_bc_joins_the_channels_and_bc_separate_keeps_the_branches():
+    from bcnav_pipeline.config import Params
+
+    params = Params()
+    bc, separate = (get_method(m).config_cls().from_params(params) for m in ("bc", "bc_separate"))
+    assert bc.joint_channels is True and separate.joint_channels is False
+    assert {k: v for k, v in bc.to_dict().items() if k != "joint_channels"} == \
+        {k: v for k, v in separate.to_dict().items() if k != "joint_channels"}
 
 
 def test_unknown_method_lists_the_known_ones():

@@ -41,7 +41,7 @@ def test_checkpoint_files(trained):
     meta = json.loads((folder / "config.json").read_text())
     assert meta["method"] == "bc" and meta["epochs_done"] == 1
     assert meta["config"] == BCConfig().to_dict()
-    assert meta["parameter_count"] == 43267
+    assert meta["parameter_count"] == 22467
     stats = json.loads((folder / "stats.json").read_text())
     assert stats == policy.stats and set(stats["observation.lidar_stack"]) == {"mean", "std"}
 
@@ -82,7 +82,7 @@ def test_wrong_method_is_a_clear_error(trained):
 def test_wrong_shape_is_a_clear_error(trained, tmp_path):
     folder, _, _ = trained["bc"]
     wider = make_policy("bc", BCConfig(conv_units=32), stats={})
-    with pytest.raises(CheckpointError, match=r"weight 'conv.weight' has shape \(128, 2, 5\)"):
+    with pytest.raises(CheckpointError, match=r"weight 'conv.weight' has shape \(64, 4, 5\)"):
         load_weights_into(wider, folder)
     # a config.json edited to disagree with the weights
     import shutil
@@ -92,7 +92,7 @@ def test_wrong_shape_is_a_clear_error(trained, tmp_path):
     meta = json.loads((broken / "config.json").read_text())
     meta["config"]["num_classes"] = 5
     (broken / "config.json").write_text(json.dumps(meta))
-    with pytest.raises(CheckpointError, match=r"weight 'head.weight' has shape \(9, 4650\).*\(5, 4650\)"):
+    with pytest.raises(CheckpointError, match=r"weight 'head.weight' has shape \(9, 2346\).*\(5, 2346\)"):
         load_checkpoint(broken)
 
 

@@ -12,12 +12,13 @@ Architecture choices the paper leaves open, and what we chose:
 * The temporal stack (m=2) enters the convolution as input channels.
 
 The paper's text allows two readings this config exposes: "a single channel convolution across
-their respective spatial dimensions" per feature (``joint_channels=False``, a lidar and a
-semantic branch) or one convolution over both, and "64 hidden units in the convolutional and
-dense layers" with or without a dense hidden layer (``hidden_units``). With separate branches
-and a linear output layer, nothing can combine "a target is seen in segment i" with "the
-obstacle in segment i is near" before the output, which the berth depends on; a joint
-convolution can (each unit sees both in its window).
+their respective spatial dimensions" per feature (a lidar and a semantic branch) or one
+convolution over both (``joint_channels``), and "64 hidden units in the convolutional and dense
+layers" with or without a dense hidden layer (``hidden_units``). We join the channels: with
+separate branches and a linear output layer, nothing can combine "a target is seen in segment i"
+with "the obstacle in segment i is near" before the output, which the berth depends on; a joint
+convolution can (each unit sees both in its window). The separate-branch net stays as the
+ablation ``bc_separate`` (:class:`BCSeparateConfig`), so the report shows both readings.
 """
 
 from __future__ import annotations
@@ -53,10 +54,10 @@ class BCConfig(PolicyConfig):
     """Max-pool window and stride in segments; must divide ``num_segments``."""
     dropout: float = 0.5
     """Dropout probability after pooling (paper: 0.5), in [0, 1)."""
-    joint_channels: bool = False
+    joint_channels: bool = True
     """One convolution over the lidar and the semantic channels together (``conv_units``
-    units, each seeing both in a segment) instead of one branch per feature; see the module
-    docstring."""
+    units, each seeing both in a segment); False: one branch of ``conv_units`` per feature. See
+    the module docstring."""
     hidden_units: int = 0
     """Units of a dense ReLU layer between the features and the output layer (0: none, the
     output layer reads the features directly)."""
@@ -82,3 +83,14 @@ class BCConfig(PolicyConfig):
             bearing_bins=params.features.bearing_bins,
             num_classes=params.actions.num_waypoints,
         )
+
+
+@dataclasses.dataclass
+class BCSeparateConfig(BCConfig):
+    """The ablation ``bc_separate``: :class:`BCConfig` with one conv branch per feature (the
+    other reading of paper §3.3), trained and evaluated like ``bc``."""
+
+    method: ClassVar[str] = "bc_separate"
+
+    joint_channels: bool = False
+    """One branch of ``conv_units`` per feature (lidar, semantic): the ablation's point."""

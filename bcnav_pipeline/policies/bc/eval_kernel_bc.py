@@ -9,9 +9,9 @@ training optimises, is its reference in the tests:
 
 * the lidar and distance stacks standardised in float32 as
   :func:`~bcnav_pipeline.policies.processor_base.standardise_with` computes them;
-* both conv branches (circular padding, the grouped convolution of :class:`BCModel`), bias,
-  max-pool and ReLU, into the dense layer's input in :class:`BCModel`'s order (lidar units,
-  semantic units, bearing stack, distance stack);
+* the convolution (circular padding; :class:`BCModel`'s two branches or, with joint channels,
+  one over both), bias, max-pool and ReLU, into the dense layer's input in :class:`BCModel`'s
+  order (conv units, bearing stack, distance stack);
 * the dense head.
 
 The arithmetic is float32 like torch's, but summed in another order, so logits agree to
@@ -39,8 +39,8 @@ class BCWeights(NamedTuple):
     """What the kernel computes with: a snapshot of the model's weights (float32) and the
     processor's scalar standardisation."""
 
-    conv_weight: np.ndarray  # (2 units, m, kernel): lidar units, then semantic units
-    conv_bias: np.ndarray  # (2 units,)
+    conv_weight: np.ndarray  # (channels, 2 m / groups, kernel): Conv1d's layout
+    conv_bias: np.ndarray  # (channels,)
     head_weight: np.ndarray  # (classes, features)
     head_bias: np.ndarray  # (classes,)
     lidar_mean: np.float32
@@ -76,16 +76,16 @@ def _logits(lidar: np.ndarray, semantic: np.ndarray, bearing: np.ndarray, distan
         for j in range(pad):
             padded[row, j] = padded[row, n + j]
             padded[row, n + pad + j] = padded[row, pad + j]
-    channels = conv_w.shape[0]
-    units = channels // 2
+    channels, inputs = conv_w.shape[0], conv_w.shape[1]
+    units = channels * inputs // (2 * m)  # output channels per group
     pool = weights.pool
     windows = n // pool
     for o in range(channels):
         group = o // units
         for p in range(n):
             conv[p] = weights.conv_bias[o]
-        for c in range(m):
-            source = padded[group * m + c]
+        for c in range(inputs):
+            source = padded[group * inputs + c]
             for j in range(k):
                 weight = conv_w[o, c, j]
                 for p in range(n):
@@ -120,9 +120,9 @@ def _push_and_choose(stack_lidar: np.ndarray, stack_semantic: np.ndarray,
 
 
 def supports(model: BCModel) -> bool:
-    """Whether :class:`BCEvalKernel` covers ``model``: separate branches, no hidden layer (other
-    variants are evaluated through the torch model)."""
-    return not model.config.joint_channels and model.hidden is None
+    """Whether :class:`BCEvalKernel` covers ``model``: no hidden layer (that variant is
+    evaluated through the torch model)."""
+    return model.hidden is None
 
 
 class BCEvalKernel:

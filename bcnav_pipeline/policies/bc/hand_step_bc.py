@@ -11,8 +11,10 @@ weight product. No gradient flows into the inputs.
 
 Layouts: patches ``(2, m * kernel, B * segments)`` per branch (row ``c * kernel + k``, columns
 ``(b, j, w)`` for segment ``2 w + j``), so the convolution output is
-``(2 * units, B, 2, windows)``; the dropout multiplier (:func:`dropout_multiplier`) is indexed
-over ``(B, 2 * units, windows)`` in C order, as ``nn.Dropout`` would lay it over the pooled
+``(channels, B, 2, windows)``. With joint channels the same memory is one group of
+``2 m * kernel`` rows (lidar rows, then semantic rows: the order of a ``groups=1``
+``Conv1d`` weight over the concatenated channels). The dropout multiplier (:func:`dropout_multiplier`) is indexed
+over ``(B, channels, windows)`` in C order, as ``nn.Dropout`` would lay it over the pooled
 units.
 
 Dropout draws its own mask, not ``nn.Dropout``'s: the same distribution (each unit kept with
@@ -22,8 +24,8 @@ paper's ``p = 0.5`` taken from the bits of ``torch.randint`` words, which is far
 and ``BCModel.forward`` in training mode draw different masks from the same seed; the tests
 compare the hand step with autograd through the model with the hand step's mask.
 
-For a pool other than 2, joint channels or a hidden layer, ``BCModel.hand_step()`` returns
-``None`` and training uses autograd.
+For a pool other than 2 or a hidden layer, ``BCModel.hand_step()`` returns ``None`` and
+training uses autograd.
 """
 
 from __future__ import annotations
@@ -201,7 +203,8 @@ def _unpool_grad(
 class BCHandStep:
     """``step(lidar, semantic, bearing, distance, target) -> (loss, logits)``; sets the grads.
 
-    Covers the paper's ``pool_size = 2`` (see :func:`supports`). Made once per epoch by the
+    Covers the paper's ``pool_size = 2``, separate branches or joint channels (see
+    :func:`supports`). Made once per epoch by the
     training loop: it keeps numpy views of the parameters, which the optimizer updates in place.
     """
 
@@ -209,7 +212,8 @@ class BCHandStep:
         config = model.config
         self.model = model
         self.kernel = config.kernel_size
-        self.channels = 2 * config.conv_units
+        self.channels = model.conv.out_channels
+        self.groups = model.conv.groups
         self.segments = config.num_segments
         self.windows = config.num_segments // POOL
         self.columns_shape = (2, config.stack_size * config.kernel_size)
@@ -217,7 +221,7 @@ class BCHandStep:
         self.features = model.head.in_features
         self.dropout = float(model.dropout.p)
         self.params = [model.conv.weight, model.conv.bias, model.head.weight, model.head.bias]
-        self.conv_weight = model.conv.weight.detach().view(2, config.conv_units, -1)
+        self.conv_weight = model.conv.weight.detach().view(self.groups, self.channels // self.groups, -1)
         self.conv_bias = model.conv.bias.detach().numpy()
         self.head_weight = model.head.weight.detach()
         self.head_bias = model.head.bias.detach()
@@ -252,7 +256,7 @@ class BCHandStep:
     ) -> tuple[torch.Tensor, tuple[torch.Tensor, torch.Tensor]]:
         """The dense layer's input ``(B, features)`` and the units' gradient factors."""
         batch = len(tail)
-        conv = torch.bmm(self.conv_weight, columns)
+        conv = torch.bmm(self.conv_weight, columns.view(self.groups, -1, columns.shape[2]))
         features = torch.empty(batch, self.features)
         factors = (
             torch.empty(self.channels, batch, self.windows),
@@ -289,12 +293,12 @@ class BCHandStep:
             grad_features.numpy(), factors[0].numpy(), factors[1].numpy(), grad_conv.numpy(),
             grad_bias.numpy(),
         )
-        grad_weight_t = torch.bmm(columns, grad_conv.view(2, self.channels // 2, -1).transpose(1, 2))
+        grad_weight_t = torch.bmm(columns.view(self.groups, -1, columns.shape[2]),
+                                  grad_conv.view(self.groups, self.channels // self.groups, -1).transpose(1, 2))
         return grad_weight_t.transpose(1, 2).reshape(self.model.conv.weight.shape), grad_bias
 
 
 def supports(model: BCModel) -> bool:
-    """Whether :class:`BCHandStep` covers ``model``: max-pool of 2, separate branches, no hidden
-    layer, float32."""
-    return (model.config.pool_size == POOL and not model.config.joint_channels
-            and model.hidden is None and model.head.weight.dtype == torch.float32)
+    """Whether :class:`BCHandStep` covers ``model``: max-pool of 2, no hidden layer, float32."""
+    return (model.config.pool_size == POOL and model.hidden is None
+            and model.head.weight.dtype == torch.float32)

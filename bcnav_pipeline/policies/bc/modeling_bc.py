@@ -1,4 +1,5 @@
-"""The proposed BC network (paper §3.3): two 1-D conv branches + goal features -> 9 logits."""
+"""The proposed BC network (paper §3.3): a 1-D convolution over lidar and semantics + goal
+features -> 9 logits."""
 
 from __future__ import annotations
 
@@ -18,13 +19,13 @@ class BCModel(PolicyModel):
     returns logits ``(B, 9)``; softmax gives the class scores, and the training loss is the
     categorical cross-entropy of paper Eq. 1.
 
-    The lidar branch and the semantic branch (each Conv1d(m -> 64, circular padding) -> ReLU ->
-    MaxPool -> Dropout -> Flatten) run as *one* grouped convolution with ``groups=2``: output
-    channels 0..63 are the lidar branch (they see only the lidar channels), 64..127 the semantic
-    branch. This is exactly two separate branches (same weights, same outputs, the flattened
-    lidar features first), computed with half the kernel calls. With
-    ``config.joint_channels`` the convolution is one branch over all 2m channels; with
-    ``config.hidden_units`` a dense ReLU layer precedes the output layer.
+    With ``config.joint_channels`` (the default) the convolution is one Conv1d(2m -> 64, circular
+    padding) -> ReLU -> MaxPool -> Dropout -> Flatten over the lidar and semantic channels
+    together. Without it, the lidar branch and the semantic branch (each Conv1d(m -> 64)) run as
+    *one* grouped convolution with ``groups=2``: output channels 0..63 are the lidar branch
+    (they see only the lidar channels), 64..127 the semantic branch, exactly two separate
+    branches computed with half the kernel calls. With ``config.hidden_units`` a dense ReLU
+    layer precedes the output layer.
     """
 
     def __init__(self, config: BCConfig) -> None:
@@ -58,7 +59,7 @@ class BCModel(PolicyModel):
         return conv + config.stack_size * config.bearing_bins + config.stack_size
 
     def branches(self, lidar: torch.Tensor, semantic: torch.Tensor) -> torch.Tensor:
-        """Both conv branches: ``(B, 2 * conv_units * num_segments / pool_size)``."""
+        """The pooled conv units, flattened: ``(B, conv_channels * num_segments / pool_size)``."""
         x = torch.cat((lidar, semantic), dim=1)
         return self.flatten(self.dropout(self.relu(self.pool(self.conv(x)))))
 
