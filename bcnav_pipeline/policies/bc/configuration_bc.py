@@ -47,7 +47,7 @@ class BCConfig(PolicyConfig):
     num_classes: int = 9
     """Waypoint classes L (paper: 9)."""
     conv_units: int = 64
-    """Output channels of each conv branch (paper: 64)."""
+    """Units of the convolution, or of each branch without joint channels (paper: 64)."""
     kernel_size: int = 5
     """Conv kernel width in segments (odd, >= 1); see the module docstring."""
     pool_size: int = 2
