@@ -12,10 +12,10 @@ weight product. No gradient flows into the inputs.
 Layouts: patches ``(2, m * kernel, B * segments)`` per branch (row ``c * kernel + k``, columns
 ``(b, j, w)`` for segment ``2 w + j``), so the convolution output is
 ``(channels, B, 2, windows)``. With joint channels the same memory is one group of
-``2 m * kernel`` rows (lidar rows, then semantic rows: the order of a ``groups=1``
-``Conv1d`` weight over the concatenated channels). The dropout multiplier (:func:`dropout_multiplier`) is indexed
-over ``(B, channels, windows)`` in C order, as ``nn.Dropout`` would lay it over the pooled
-units.
+``2 m * kernel`` rows (lidar rows, then semantic rows: the order of a ``groups=1`` ``Conv1d``
+weight over the concatenated channels). The dropout multiplier (:func:`dropout_multiplier`) is
+indexed over ``(B, channels, windows)`` in C order, as ``nn.Dropout`` would lay it over the
+pooled units.
 
 Dropout draws its own mask, not ``nn.Dropout``'s: the same distribution (each unit kept with
 probability ``1 - p`` and scaled by ``1 / (1 - p)``) from the global torch RNG, but for the
@@ -204,8 +204,8 @@ class BCHandStep:
     """``step(lidar, semantic, bearing, distance, target) -> (loss, logits)``; sets the grads.
 
     Covers the paper's ``pool_size = 2``, separate branches or joint channels (see
-    :func:`supports`). Made once per epoch by the
-    training loop: it keeps numpy views of the parameters, which the optimizer updates in place.
+    :func:`supports`). Made once per epoch by the training loop: it keeps numpy views of the
+    parameters, which the optimizer updates in place.
     """
 
     def __init__(self, model: BCModel) -> None:
