@@ -154,7 +154,8 @@ def test_bojarski_layer_shapes_and_count():
 
 @pytest.mark.parametrize(
     "method,count",
-    [("bc", 22467), ("bc_human_only", 22467), ("bc_separate", 43267), ("bojarski", 53662), ("pfeiffer", 369602)],
+    [("bc", 22467), ("bc_human_only", 22467), ("bc_separate", 43267), ("bojarski", 53662),
+     ("pfeiffer", 369602)],
 )
 def test_registered_methods_build_with_defaults(method, count):
     policy = make_policy(method, default_config(method), stats={})

@@ -16,7 +16,8 @@ def test_registered_methods():
     assert get_method("pfeiffer").data_rate == "control"
     assert get_method("bc_human_only").pretrained is False and get_method("bc_human_only").init_from is None
     assert get_method("bc").init_from == "bc"
-    assert get_method("bc_separate").pretrained is True and get_method("bc_separate").init_from == "bc_separate"
+    separate = get_method("bc_separate")
+    assert separate.pretrained is True and separate.init_from == "bc_separate"
 
 
 def test_bc_joins_the_channels_and_bc_separate_keeps_the_branches():

@@ -293,8 +293,8 @@ class BCHandStep:
             grad_features.numpy(), factors[0].numpy(), factors[1].numpy(), grad_conv.numpy(),
             grad_bias.numpy(),
         )
-        grad_weight_t = torch.bmm(columns.view(self.groups, -1, columns.shape[2]),
-                                  grad_conv.view(self.groups, self.channels // self.groups, -1).transpose(1, 2))
+        per_group = grad_conv.view(self.groups, self.channels // self.groups, -1)
+        grad_weight_t = torch.bmm(columns.view(self.groups, -1, columns.shape[2]), per_group.transpose(1, 2))
         return grad_weight_t.transpose(1, 2).reshape(self.model.conv.weight.shape), grad_bias
 
 
