@@ -81,8 +81,8 @@ def test_bc_joint_units_see_lidar_and_semantics():
     y = torch.nn.functional.conv1d(torch.nn.functional.pad(torch.cat((lidar, semantic), dim=1), (2, 2),
                                                            mode="circular"), w, b)
     expected = torch.nn.functional.max_pool1d(torch.relu(y), 2).flatten(1)
-    torch.testing.assert_close(model.branches(lidar, semantic), expected, rtol=0, atol=1e-6)
     a = model.branches(lidar, semantic)
+    torch.testing.assert_close(a, expected, rtol=0, atol=1e-6)
     assert not torch.allclose(a, model.branches(torch.rand(3, 2, 72), semantic))
     assert not torch.allclose(a, model.branches(lidar, torch.rand(3, 2, 72)))
 
