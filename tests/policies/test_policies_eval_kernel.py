@@ -46,9 +46,10 @@ def _torch_logits(policy, stacked) -> np.ndarray:
     return out.reshape(-1).numpy()
 
 
-@pytest.mark.parametrize("joint_channels", [False, True])
-def test_logits_and_class_match_the_torch_model(joint_channels):
-    policy = _policy(joint_channels=joint_channels)
+@pytest.mark.parametrize(("joint_channels", "hidden_units"), [(False, 0), (True, 0), (True, 64),
+                                                            (False, 16)])
+def test_logits_and_class_match_the_torch_model(joint_channels, hidden_units):
+    policy = _policy(joint_channels=joint_channels, hidden_units=hidden_units)
     kernel = policy.eval_kernel()
     assert isinstance(kernel, eval_kernel_bc.BCEvalKernel)
     agreed = 0
@@ -99,11 +100,6 @@ def test_wrong_shapes_and_non_scalar_stats_fail_clearly():
     policy.processor.stats = {**STATS, OBS_LIDAR_STACK: {"mean": [1.0, 2.0], "std": [1.0, 1.0]}}
     with pytest.raises(ValueError, match="stat 'observation.lidar_stack' mean: expected one value"):
         policy.eval_kernel()
-
-
-def test_only_the_hidden_layer_variant_is_evaluated_through_torch():
-    assert _policy(hidden_units=16).eval_kernel() is None
-    assert _policy(joint_channels=True).eval_kernel() is not None
 
 
 def test_the_baselines_have_no_kernel():

@@ -81,9 +81,18 @@ def test_bc_hand_step_covers_other_kernel_and_stack_sizes():
     assert_matches_autograd(model, inputs, target)
 
 
+@pytest.mark.parametrize("joint_channels", [True, False])
+def test_bc_hand_step_covers_the_dense_hidden_layer(joint_channels):
+    torch.manual_seed(7)
+    model = BCModel(BCConfig(joint_channels=joint_channels, hidden_units=16))
+    inputs, target = random_batch(seed=8)
+    assert len(list(model.parameters())) == 6
+    assert_matches_autograd(model, inputs, target)
+
+
 def test_bc_variants_the_hand_step_does_not_cover_train_with_autograd():
     assert BCModel(BCConfig(pool_size=3)).hand_step() is None
-    assert BCModel(BCConfig(hidden_units=16)).hand_step() is None
+    assert BCModel(BCConfig(hidden_units=16)).hand_step() is not None
     assert BCModel(BCConfig()).hand_step() is not None
 
 

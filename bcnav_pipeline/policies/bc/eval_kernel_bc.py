@@ -12,6 +12,7 @@ training optimises, is its reference in the tests:
 * the convolution (circular padding; :class:`BCModel`'s two branches or, with joint channels,
   one over both), bias, max-pool and ReLU, into the dense layer's input in :class:`BCModel`'s
   order (conv units, bearing stack, distance stack);
+* the dense hidden layer and its ReLU, where the model has one;
 * the dense head.
 
 The arithmetic is float32 like torch's, but summed in another order, so logits agree to
@@ -41,7 +42,9 @@ class BCWeights(NamedTuple):
 
     conv_weight: np.ndarray  # (channels, 2 m / groups, kernel): Conv1d's layout
     conv_bias: np.ndarray  # (channels,)
-    head_weight: np.ndarray  # (classes, features)
+    hidden_weight: np.ndarray  # (hidden, features); (0, features) without a hidden layer
+    hidden_bias: np.ndarray  # (hidden,)
+    head_weight: np.ndarray  # (classes, hidden or features)
     head_bias: np.ndarray  # (classes,)
     lidar_mean: np.float32
     lidar_std: np.float32
@@ -55,7 +58,8 @@ class Scratch(NamedTuple):
 
     padded: np.ndarray  # (2 m, segments + kernel - 1): both branches, circularly padded
     conv: np.ndarray  # (segments,): one output channel before pooling
-    features: np.ndarray  # (features,): the dense layer's input
+    features: np.ndarray  # (features,): the dense layers' input
+    hidden: np.ndarray  # (hidden,): the hidden layer's output
 
 
 @njit(cache=True, nogil=True)
@@ -103,7 +107,13 @@ def _logits(lidar: np.ndarray, semantic: np.ndarray, bearing: np.ndarray, distan
     for c in range(m):
         features[at] = (distance[c] - weights.distance_mean) / weights.distance_std
         at += 1
-    return np.dot(weights.head_weight, features) + weights.head_bias
+    if weights.hidden_weight.shape[0] == 0:
+        return np.dot(weights.head_weight, features) + weights.head_bias
+    hidden = scratch.hidden
+    hidden[:] = np.dot(weights.hidden_weight, features) + weights.hidden_bias
+    for i in range(hidden.size):
+        hidden[i] = max(hidden[i], np.float32(0.0))
+    return np.dot(weights.head_weight, hidden) + weights.head_bias
 
 
 @njit(cache=True, nogil=True)
@@ -119,12 +129,6 @@ def _push_and_choose(stack_lidar: np.ndarray, stack_semantic: np.ndarray,
                                  weights, scratch)))
 
 
-def supports(model: BCModel) -> bool:
-    """Whether :class:`BCEvalKernel` covers ``model``: no hidden layer (that variant is
-    evaluated through the torch model)."""
-    return model.hidden is None
-
-
 class BCEvalKernel:
     """``logits(f_l, f_c, f_B, f_D)``: the eval-mode logits of one stacked state (module doc)."""
 
@@ -136,10 +140,15 @@ class BCEvalKernel:
 
         config = model.config
         stats = processor.stats
+        features = model.feature_size(config)
         with torch.no_grad():
+            hidden = model.hidden
             self._weights = BCWeights(
                 conv_weight=snapshot(model.conv.weight),
                 conv_bias=snapshot(model.conv.bias),
+                hidden_weight=snapshot(hidden.weight) if hidden is not None
+                else np.zeros((0, features), np.float32),
+                hidden_bias=snapshot(hidden.bias) if hidden is not None else np.zeros(0, np.float32),
                 head_weight=snapshot(model.head.weight),
                 head_bias=snapshot(model.head.bias),
                 lidar_mean=np.float32(_scalar(stats, OBS_LIDAR_STACK, "mean")),
@@ -153,7 +162,8 @@ class BCEvalKernel:
             padded=np.zeros((2 * config.stack_size, config.num_segments + config.kernel_size - 1),
                             np.float32),
             conv=np.zeros(config.num_segments, np.float32),
-            features=np.zeros(model.head.in_features, np.float32),
+            features=np.zeros(features, np.float32),
+            hidden=np.zeros(config.hidden_units, np.float32),
         )
 
     def logits(self, f_l: np.ndarray, f_c: np.ndarray, f_B: np.ndarray, f_D: np.ndarray

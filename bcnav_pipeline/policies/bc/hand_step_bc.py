@@ -4,8 +4,9 @@ Forward as :meth:`BCModel.forward` in training mode: circularly padded patches o
 branches (:func:`_patches`), the grouped convolution as one batched matrix product per branch,
 then bias, max-pool, ReLU and dropout in one compiled pass (:func:`_pool_relu_dropout`) that
 writes the dense layer's input and keeps, per pooled unit, its gradient factor (ReLU's 0/1 x the
-dropout multiplier) on the side of its window's maximum; the dense head; softmax
-cross-entropy (:func:`_softmax_cross_entropy`). Backward: the head's products, one compiled pass
+dropout multiplier) on the side of its window's maximum; the dense hidden layer and its ReLU
+where the model has one; the dense head; softmax cross-entropy (:func:`_softmax_cross_entropy`).
+Backward: the dense layers' products, one compiled pass
 routing each unit's gradient through its factors (:func:`_unpool_grad`), and the convolution's
 weight product. No gradient flows into the inputs.
 
@@ -24,8 +25,7 @@ paper's ``p = 0.5`` taken from the bits of ``torch.randint`` words, which is far
 and ``BCModel.forward`` in training mode draw different masks from the same seed; the tests
 compare the hand step with autograd through the model with the hand step's mask.
 
-For a pool other than 2 or a hidden layer, ``BCModel.hand_step()`` returns ``None`` and
-training uses autograd.
+For a pool other than 2, ``BCModel.hand_step()`` returns ``None`` and training uses autograd.
 """
 
 from __future__ import annotations
@@ -203,9 +203,9 @@ def _unpool_grad(
 class BCHandStep:
     """``step(lidar, semantic, bearing, distance, target) -> (loss, logits)``; sets the grads.
 
-    Covers the paper's ``pool_size = 2``, separate branches or joint channels (see
-    :func:`supports`). Made once per epoch by the training loop: it keeps numpy views of the
-    parameters, which the optimizer updates in place.
+    Covers the paper's ``pool_size = 2``, separate branches or joint channels, with or without
+    the dense hidden layer (see :func:`supports`). Made once per epoch by the training loop: it
+    keeps numpy views of the parameters, which the optimizer updates in place.
     """
 
     def __init__(self, model: BCModel) -> None:
@@ -218,13 +218,15 @@ class BCHandStep:
         self.windows = config.num_segments // POOL
         self.columns_shape = (2, config.stack_size * config.kernel_size)
         self.conv_features = self.channels * self.windows
-        self.features = model.head.in_features
+        self.dense = [model.hidden, model.head] if model.hidden is not None else [model.head]
+        self.features = self.dense[0].in_features
         self.dropout = float(model.dropout.p)
-        self.params = [model.conv.weight, model.conv.bias, model.head.weight, model.head.bias]
+        self.params = [model.conv.weight, model.conv.bias]
+        for layer in self.dense:
+            self.params += [layer.weight, layer.bias]
         self.conv_weight = model.conv.weight.detach().view(self.groups, self.channels // self.groups, -1)
         self.conv_bias = model.conv.bias.detach().numpy()
-        self.head_weight = model.head.weight.detach()
-        self.head_bias = model.head.bias.detach()
+        self.dense_weights = [(layer.weight.detach(), layer.bias.detach()) for layer in self.dense]
 
     def __call__(
         self,
@@ -239,16 +241,21 @@ class BCHandStep:
         _patches(lidar.numpy(), semantic.numpy(), self.kernel, columns.numpy())
         tail = torch.cat((bearing.flatten(1), distance.flatten(1)), dim=1)
         features, factors = self._features(columns, tail)
-        logits = torch.addmm(self.head_bias, features, self.head_weight.t())
+        layer_inputs = [features]
+        for weight, bias in self.dense_weights[:-1]:
+            layer_inputs.append(torch.relu(torch.addmm(bias, layer_inputs[-1], weight.t())))
+        head_weight, head_bias = self.dense_weights[-1]
+        logits = torch.addmm(head_bias, layer_inputs[-1], head_weight.t())
         grad_logits = torch.empty_like(logits)
         loss = _softmax_cross_entropy(logits.numpy(), target.numpy(), grad_logits.numpy())
-        grad_features = grad_logits @ self.head_weight[:, : self.conv_features]
-        grads = [
-            *self._conv_grads(grad_features, factors, columns),
-            grad_logits.t() @ features,
-            grad_logits.sum(0),
-        ]
-        set_grads(self.params, grads)
+        grad_output = grad_logits
+        dense_grads = []
+        for layer in reversed(range(len(self.dense))):
+            dense_grads[:0] = [grad_output.t() @ layer_inputs[layer], grad_output.sum(0)]
+            if layer:  # through the hidden layer's ReLU (its output is 0 where its input was <= 0)
+                grad_output = (grad_output @ self.dense_weights[layer][0]) * (layer_inputs[layer] > 0)
+        grad_features = grad_output @ self.dense_weights[0][0][:, : self.conv_features]
+        set_grads(self.params, [*self._conv_grads(grad_features, factors, columns), *dense_grads])
         return torch.tensor(loss, dtype=logits.dtype), logits
 
     def _features(
@@ -299,6 +306,5 @@ class BCHandStep:
 
 
 def supports(model: BCModel) -> bool:
-    """Whether :class:`BCHandStep` covers ``model``: max-pool of 2, no hidden layer, float32."""
-    return (model.config.pool_size == POOL and model.hidden is None
-            and model.head.weight.dtype == torch.float32)
+    """Whether :class:`BCHandStep` covers ``model``: max-pool of 2, float32."""
+    return model.config.pool_size == POOL and model.head.weight.dtype == torch.float32

@@ -80,12 +80,10 @@ class BCModel(PolicyModel):
         draw); ``None`` where it does not apply (see :func:`hand_step_bc.supports`)."""
         return hand_step_bc.BCHandStep(self) if hand_step_bc.supports(self) else None
 
-    def eval_kernel(self, processor: Processor) -> eval_kernel_bc.BCEvalKernel | None:
+    def eval_kernel(self, processor: Processor) -> eval_kernel_bc.BCEvalKernel:
         """This model's compiled eval-mode forward for one stacked state, the processor's
-        standardisation included (a snapshot of the weights); ``None`` where it does not apply
-        (see :func:`eval_kernel_bc.supports`)."""
-        return eval_kernel_bc.BCEvalKernel(self, processor) if eval_kernel_bc.supports(self) \
-            else None
+        standardisation included (a snapshot of the weights)."""
+        return eval_kernel_bc.BCEvalKernel(self, processor)
 
     @staticmethod
     def loss(output: torch.Tensor, target: torch.Tensor) -> torch.Tensor:
