@@ -128,8 +128,13 @@ def test_fresh_clone_dvc_repro_metrics_experiments_and_the_study(tmp_path):
     run_all = subprocess.Popen(["bcnav", "stage", "run", "all", "--params", "params/smoke.yaml"],
                                cwd=cli.root, env=cli.env, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                                text=True)
-    repro = repo.dvc("repro")
-    cli_out, cli_err = run_all.communicate(timeout=TIMEOUT)
+    try:
+        repro = repo.dvc("repro")
+        cli_out, cli_err = run_all.communicate(timeout=TIMEOUT)
+    finally:  # a failed `dvc repro` leaves no pipeline running into the tests after this one
+        if run_all.poll() is None:
+            run_all.kill()
+            run_all.communicate()
     assert run_all.returncode == 0, cli_err[-3000:]
     assert all(f"Running stage '{s}'" in repro.stdout for s in STAGES), repro.stdout[-3000:]
     for clone in (cli, repo):
