@@ -57,7 +57,12 @@ def _env(root: Path) -> dict[str, str]:
 
 class Clone:
     def __init__(self, root: Path) -> None:
-        subprocess.run(["git", "clone", "-q", str(REPO), str(root)], check=True, timeout=120)
+        # a checkout owned by another user (a CI runner's, say) is "dubious" to git, which then
+        # refuses to clone it; safe.directory is honoured only in global (or system) config
+        trust = root.parent / f".gitconfig-{root.name}"
+        trust.write_text("[safe]\n\tdirectory = *\n")
+        subprocess.run(["git", "clone", "-q", str(REPO), str(root)], check=True, timeout=120,
+                       env={**os.environ, "GIT_CONFIG_GLOBAL": str(trust)})
         self.root = root
         self.env = _env(root)
         self.git("config", "user.name", "bcnav test")
