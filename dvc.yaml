@@ -60,6 +60,7 @@ stages:
     - bcnav_pipeline/transforms/__init__.py
     - bcnav_pipeline/transforms/augment.py
     - bcnav_pipeline/transforms/episodes.py
+    - bcnav_pipeline/transforms/lateral.py
     - bcnav_pipeline/transforms/segment.py
     - bcnav_pipeline/worlds/__init__.py
     - bcnav_pipeline/worlds/builtin/simple_test.yaml
@@ -214,6 +215,7 @@ stages:
     - bcnav_pipeline/transforms/__init__.py
     - bcnav_pipeline/transforms/augment.py
     - bcnav_pipeline/transforms/episodes.py
+    - bcnav_pipeline/transforms/lateral.py
     - bcnav_pipeline/transforms/segment.py
     - bcnav_pipeline/worlds/__init__.py
     - bcnav_pipeline/worlds/builtin/simple_test.yaml
@@ -268,12 +270,20 @@ stages:
     - bcnav_pipeline/data/validate.py
     - bcnav_pipeline/data/writer.py
     - bcnav_pipeline/features.py
+    - bcnav_pipeline/numba_cache.py
     - bcnav_pipeline/portability.py
+    - bcnav_pipeline/sim/__init__.py
+    - bcnav_pipeline/sim/kinematic.py
+    - bcnav_pipeline/sim/robot.py
+    - bcnav_pipeline/sim/scene.py
+    - bcnav_pipeline/sim/sensors.py
+    - bcnav_pipeline/sim/simulation.py
     - bcnav_pipeline/stages/augment.py
     - bcnav_pipeline/stages/segment.py
     - bcnav_pipeline/transforms/__init__.py
     - bcnav_pipeline/transforms/augment.py
     - bcnav_pipeline/transforms/episodes.py
+    - bcnav_pipeline/transforms/lateral.py
     - bcnav_pipeline/transforms/segment.py
     - bcnav_pipeline/worlds/__init__.py
     - bcnav_pipeline/worlds/builtin/simple_test.yaml
@@ -289,7 +299,7 @@ stages:
     - augment
     - actions
     - features
-    - sim.lidar.num_beams
+    - sim
     outs:
     - datasets/simple/planner_train
     - datasets/simple/human_train
@@ -632,6 +642,7 @@ stages:
     - bcnav_pipeline/transforms/__init__.py
     - bcnav_pipeline/transforms/augment.py
     - bcnav_pipeline/transforms/episodes.py
+    - bcnav_pipeline/transforms/lateral.py
     - bcnav_pipeline/transforms/segment.py
     - bcnav_pipeline/worlds/__init__.py
     - bcnav_pipeline/worlds/builtin/simple_test.yaml
@@ -737,6 +748,7 @@ stages:
     - train.seeds
     - train.finetune.mirror
     - segment.all_phases
+    - augment.lateral_shift_m
     outs:
     - reports/index.html:
         persist: true

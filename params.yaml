@@ -103,6 +103,7 @@ segment:
 augment:
   rotation_deg: 45.0
   enabled: true
+  lateral_shift_m: 0.5
 train:
   methods:
   - bc

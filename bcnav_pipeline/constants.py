@@ -15,7 +15,7 @@ OBS_BEARING_STACK = "observation.bearing_bins_stack"  # (m, 20)
 OBS_DISTANCE_STACK = "observation.distance_stack"  # (m,)
 FRAME_TYPE = "frame_type"  # (1,) int64 index into FRAME_TYPES
 
-FRAME_TYPES = ("main", "corrective_+45", "corrective_-45")
+FRAME_TYPES = ("main", "corrective_+45", "corrective_-45", "lateral_left", "lateral_right")
 
 SOURCES = ("planner", "scripted", "teleop", "rosbag", "csv", "rollout")
 

@@ -116,4 +116,12 @@ class AugmentParams(Section):
     """Stage augment (paper §4.2.1)."""
 
     rotation_deg: float = Field(45.0, gt=0, lt=180, description="Corrective rotation [deg].")
-    enabled: bool = Field(True, description="Add corrective frames (off for an ablation).")
+    enabled: bool = Field(True, description="Add corrective frames, rotated and lateral (off for "
+                          "an ablation: main frames only).")
+    lateral_shift_m: float = Field(
+        0.5, ge=0, le=2.0,
+        description="Human demonstrations only: also add each decision as seen from this far to "
+        "its left and to its right, rescanned there and labelled with the class that rejoins the "
+        "demonstrated segment's end (lateral corrective frames; not in the paper) [m]; 0: none "
+        "(the paper's augmentation).",
+    )

@@ -30,7 +30,7 @@ HEADLINE_ROWS = (methods.PROPOSED, *methods.BASELINES, methods.PLANNER, methods.
 #: The protocol facts the page states (a missing one shows as a dash).
 PROTOCOL_KEYS = ("success_radius_m", "max_decisions", "decision_time_s", "baseline_time_budget_s",
                  "trials_per_task", "training_seeds", "evaluation_seed", "finetune_mirror",
-                 "segment_all_phases")
+                 "segment_all_phases", "augment_lateral_shift_m")
 METRIC_NAMES = {"success": "success", "inv_mhd": "MHD⁻¹", "target_clearance": "target clearance"}
 
 

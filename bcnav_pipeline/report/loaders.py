@@ -80,6 +80,7 @@ def protocol(params: Params) -> dict[str, Any]:
         "lidar_noise_std_m": ev.lidar_noise_std_m,
         "finetune_mirror": params.train.finetune.mirror,
         "segment_all_phases": params.segment.all_phases,
+        "augment_lateral_shift_m": params.augment.lateral_shift_m,
     }
 
 

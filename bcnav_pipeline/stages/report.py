@@ -81,7 +81,8 @@ def run(ctx: StageContext) -> None:
 
 STAGE = Stage(
     name="report",
-    params=("suites", "report", "evaluate", "train.seeds", "train.finetune.mirror", "segment.all_phases"),
+    params=("suites", "report", "evaluate", "train.seeds", "train.finetune.mirror", "segment.all_phases",
+            "augment.lateral_shift_m"),
     inputs=_inputs,
     optional_inputs=lambda params: [STUDY_TRIALS],
     outputs=lambda params: [HTML, METRICS, HEADLINE, FIGURES],

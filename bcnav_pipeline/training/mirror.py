@@ -16,7 +16,8 @@ The reflection, in the robot frame (x forward, y left, angles CCW from the headi
 * goal bearing ``b`` -> ``-b`` (the distance is kept);
 * waypoint class ``k`` of ``L`` (a fan symmetric about the heading) -> ``L - 1 - k``;
 * velocity command ``(v, omega)`` -> ``(v, -omega)``;
-* a corrective frame of heading ``+45 deg`` becomes one of ``-45 deg`` and vice versa.
+* a corrective frame of heading ``+45 deg`` becomes one of ``-45 deg`` and vice versa, a
+  lateral frame shifted to the left one shifted to the right.
 
 The mirror of the mirror is the row itself. Example::
 
@@ -48,6 +49,12 @@ from bcnav_pipeline.training.data import FrameTable, TrainingDataError
 
 BEAM_INDEXED = (OBS_LIDAR, OBS_SEMANTIC, OBS_LIDAR_STACK, OBS_SEMANTIC_STACK, OBS_BEARING_STACK)
 UNCHANGED = (OBS_DISTANCE_STACK,)
+_MIRROR_PAIRS = (("corrective_+45", "corrective_-45"), ("lateral_left", "lateral_right"))
+#: the frame type of each frame type's mirror image, indexed by frame type
+MIRRORED_FRAME_TYPE = torch.arange(len(FRAME_TYPES))
+for _a, _b in _MIRROR_PAIRS:
+    MIRRORED_FRAME_TYPE[FRAME_TYPES.index(_a)] = FRAME_TYPES.index(_b)
+    MIRRORED_FRAME_TYPE[FRAME_TYPES.index(_b)] = FRAME_TYPES.index(_a)
 
 
 def mirror_beams(values: torch.Tensor) -> torch.Tensor:
@@ -77,8 +84,7 @@ def mirror_columns(columns: dict[str, torch.Tensor], num_waypoints: int | None) 
         elif key in UNCHANGED:
             out[key] = values.clone()
         elif key == FRAME_TYPE:
-            plus, minus = FRAME_TYPES.index("corrective_+45"), FRAME_TYPES.index("corrective_-45")
-            out[key] = torch.where(values == plus, minus, torch.where(values == minus, plus, values))
+            out[key] = MIRRORED_FRAME_TYPE[values]
         elif key == OBS_GOAL:
             goal = values.clone()
             goal[:, 0] = mirror_bearing_rad(values[:, 0])

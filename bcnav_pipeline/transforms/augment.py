@@ -25,7 +25,9 @@ states that precede it). Slots before the episode's first decision are all zero 
 slot too, which is then not one-hot). Index 0 is the current state.
 
 Sample order within an episode: decision 0 main, +rot, -rot, decision 1 main, ... (frame type
-indices into :data:`bcnav_pipeline.constants.FRAME_TYPES`: 0 main, 1 +rot, 2 -rot).
+indices into :data:`bcnav_pipeline.constants.FRAME_TYPES`: 0 main, 1 +rot, 2 -rot). Given
+lateral frames (:mod:`bcnav_pipeline.transforms.lateral`), each decision's valid left and right
+ones follow its corrective frames (frame types 3 and 4), stacked by the same rule.
 
 Pure numpy, no I/O.
 """
@@ -34,6 +36,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, fields
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -42,9 +45,14 @@ from bcnav_pipeline.config import ActionParams
 from bcnav_pipeline.constants import FRAME_TYPES
 from bcnav_pipeline.features import encode_bearing, roll_beams, wrap_angle_rad, yaw_to_shift_bins
 
+if TYPE_CHECKING:
+    from bcnav_pipeline.transforms.lateral import LateralFrames
+
 FRAME_MAIN = FRAME_TYPES.index("main")
 FRAME_CORRECTIVE_POS = FRAME_TYPES.index("corrective_+45")
 FRAME_CORRECTIVE_NEG = FRAME_TYPES.index("corrective_-45")
+FRAME_LATERAL_LEFT = FRAME_TYPES.index("lateral_left")
+FRAME_LATERAL_RIGHT = FRAME_TYPES.index("lateral_right")
 
 
 @dataclass(frozen=True)
@@ -212,10 +220,12 @@ def augment_episode(
     bearing_bins: int = 20,
     rotation_rad: float = math.radians(45.0),
     corrective: bool = True,
+    lateral: tuple[LateralFrames, LateralFrames] | None = None,
 ) -> TrainSamples:
     """Stacked training samples of one episode, with ±``rotation_rad`` corrective frames.
 
-    With ``corrective=False`` only the main frames are stacked (an ablation).
+    With ``corrective=False`` only the main frames are stacked (an ablation). ``lateral``: the
+    episode's left and right lateral frames; their valid rows follow each decision's others.
 
     >>> lidar = np.tile(np.arange(72.0), (2, 1))
     >>> s = DecisionSamples(np.zeros((2, 3)), lidar, np.zeros((2, 72)), np.zeros(2),
@@ -237,4 +247,13 @@ def augment_episode(
         ):
             rotated = rotate_samples(samples, offset_rad, actions)
             parts.append(_stacked(rotated, samples, main_bins, stack_size, frame_type))
-    return _interleave(parts)
+    keep = [np.ones(len(samples), dtype=bool)] * len(parts)
+    if lateral is not None:
+        for frames, frame_type in zip(lateral, (FRAME_LATERAL_LEFT, FRAME_LATERAL_RIGHT), strict=True):
+            parts.append(_stacked(frames.samples, samples, main_bins, stack_size, frame_type))
+            keep.append(np.asarray(frames.valid, dtype=bool))
+    merged = _interleave(parts)
+    if lateral is None:
+        return merged
+    rows = np.flatnonzero(np.stack(keep, axis=1).reshape(-1))
+    return TrainSamples(**{f.name: getattr(merged, f.name)[rows] for f in fields(TrainSamples)})

@@ -10,8 +10,10 @@ the linkage back to the source episode:
   ``segment_phase`` (the first segment's start frame; several episodes of one source episode
   are alternative segmentations of the same drive);
 * train episodes (frames decision-major: 3 per decision with augmentation, frame type
-  ``frame_index % 3``, decision ``frame_index // 3``): ``segments_episode_index``,
-  ``frames_per_decision``, ``rotation_deg``.
+  ``frame_index % 3``, decision ``frame_index // 3``; with lateral frames a decision's valid
+  ones follow its three, and the ``frame_type`` column tells them apart):
+  ``segments_episode_index``, ``frames_per_decision`` (main and corrective),
+  ``rotation_deg`` and, with lateral frames, ``lateral_frames`` (how many the episode has).
 
 Example (a straight 5 m human drive gives two 2 m decisions, then 6 train frames)::
 
@@ -34,6 +36,7 @@ Example (a straight 5 m human drive gives two 2 m decisions, then 6 train frames
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -55,7 +58,13 @@ from bcnav_pipeline.constants import (
     WAYPOINT_CLASS,
 )
 from bcnav_pipeline.data.episode import Episode
-from bcnav_pipeline.transforms.augment import DecisionSamples, augment_episode
+from bcnav_pipeline.transforms.augment import (
+    FRAME_LATERAL_LEFT,
+    FRAME_LATERAL_RIGHT,
+    DecisionSamples,
+    augment_episode,
+)
+from bcnav_pipeline.transforms.lateral import LateralFrames
 from bcnav_pipeline.transforms.segment import (
     Segmentation,
     segment_human_episode,
@@ -171,14 +180,18 @@ def augment_episodes(
     bearing_bins: int = 20,
     rotation_deg: float = 45.0,
     corrective: bool = True,
+    lateral: Callable[[Episode, DecisionSamples], tuple[LateralFrames, LateralFrames]] | None = None,
 ) -> list[Episode]:
     """Segmented episodes -> stacked training episodes (``train_features`` keys), with the
     ±``rotation_deg`` corrective frames of :func:`~bcnav_pipeline.transforms.augment.
-    augment_episode` unless ``corrective`` is False."""
+    augment_episode` unless ``corrective`` is False, and with ``lateral`` the left and right
+    lateral frames it makes of each episode (:mod:`bcnav_pipeline.transforms.lateral`)."""
     out = []
     for i, ep in enumerate(episodes):
-        t = augment_episode(decision_samples(ep), actions, stack_size, bearing_bins,
-                            math.radians(rotation_deg), corrective)
+        samples = decision_samples(ep)
+        t = augment_episode(samples, actions, stack_size, bearing_bins,
+                            math.radians(rotation_deg), corrective,
+                            None if lateral is None else lateral(ep, samples))
         frames = {
             OBS_STATE: t.pose_xyyaw.astype(np.float32),
             OBS_GOAL: np.stack([t.bearing_rad, t.distance_m], axis=1).astype(np.float32),
@@ -195,6 +208,8 @@ def augment_episodes(
             "frames_per_decision": 3 if corrective else 1,
             "rotation_deg": float(rotation_deg) if corrective else 0.0,
         }
+        if lateral is not None:
+            extra["lateral_frames"] = int(np.isin(t.frame_type, (FRAME_LATERAL_LEFT, FRAME_LATERAL_RIGHT)).sum())
         out.append(Episode(frames=frames, metadata=replace(ep.metadata, extra=extra),
                            task=ep.task))
     return out

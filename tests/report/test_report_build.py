@@ -123,3 +123,15 @@ def test_report_is_deterministic() -> None:
     assert a.metrics == b.metrics
     assert a.html == b.html
     assert a.figures == b.figures
+
+
+def test_protocol_states_the_training_data_options() -> None:
+    from bcnav_pipeline.config import Params
+    from bcnav_pipeline.report.loaders import protocol
+
+    params = Params()
+    params.augment.lateral_shift_m = 0.5
+    facts = protocol(params)
+    assert facts["augment_lateral_shift_m"] == 0.5
+    assert facts["finetune_mirror"] is params.train.finetune.mirror
+    assert facts["segment_all_phases"] is params.segment.all_phases

@@ -27,6 +27,7 @@ from bcnav_pipeline.training import LoopSettings, stack_within_episodes, table_f
 from bcnav_pipeline.training.checkpoint import read_checkpoint_config
 from bcnav_pipeline.training.data import TrainingDataError
 from bcnav_pipeline.training.mirror import (
+    MIRRORED_FRAME_TYPE,
     mirror_bearing_rad,
     mirror_beams,
     mirror_columns,
@@ -124,3 +125,9 @@ def test_a_run_does_not_resume_a_checkpoint_trained_on_other_rows(tmp_path):
     assert again.resumed_from_epoch == 0
     more = train_method("bc", table, LoopSettings(epochs=4, seed=1), tmp_path, checkpoint_every=1, mirror=True)
     assert more.resumed_from_epoch == 3
+
+
+def test_mirror_swaps_left_and_right_frame_types_and_keeps_main():
+    frame_types = torch.arange(len(FRAME_TYPES))
+    mirrored = [FRAME_TYPES[i] for i in MIRRORED_FRAME_TYPE[frame_types].tolist()]
+    assert mirrored == ["main", "corrective_-45", "corrective_+45", "lateral_right", "lateral_left"]
