@@ -26,7 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from bcnav_pipeline.actions import nearest_class, world_to_robot
+from bcnav_pipeline.actions import nearest_class, robot_point_to_world, world_to_robot
 from bcnav_pipeline.config import ActionParams
 from bcnav_pipeline.features import goal_features
 from bcnav_pipeline.transforms.augment import DecisionSamples
@@ -53,10 +53,8 @@ def shift_sideways(pose_xyyaw: np.ndarray, offset_m: float) -> np.ndarray:
     [[0.5, 2.0, 1.570796]]
     """
     pose = np.array(pose_xyyaw, dtype=np.float64, copy=True).reshape(-1, 3)
-    for k in range(len(pose)):  # scalar math: the same floats on every CPU
-        yaw = float(pose[k, 2])
-        pose[k, 0] = float(pose[k, 0]) - offset_m * math.sin(yaw)
-        pose[k, 1] = float(pose[k, 1]) + offset_m * math.cos(yaw)
+    for k, (x_m, y_m, yaw_rad) in enumerate(pose.tolist()):
+        pose[k, :2] = robot_point_to_world(0.0, offset_m, x_m, y_m, yaw_rad)
     return pose
 
 
