@@ -39,17 +39,18 @@ RATE_REPEATS = 3
 
 
 def _untrained_checkpoints(folder: Path) -> Path:
-    """``folder/<method>/seed-0`` for bc, bojarski, pfeiffer, bc_human_only (untrained)."""
+    """``folder/<method>/seed-0``, untrained, for every trained method an evaluated row runs."""
     import numpy as np
     import torch
 
     from bcnav_pipeline.policies import compute_stats, default_config, get_method, make_policy
     from bcnav_pipeline.training.checkpoint import save_checkpoint
     from bcnav_pipeline.benchmarks.synthetic_data import control_episodes, decision_episodes
+    from bcnav_pipeline.evaluation.plan import CHECKPOINT_OF
     from bcnav_pipeline.training.data import table_from_frames
     from bcnav_pipeline.training.run_one import prepare_table
 
-    for method in ("bc", "bojarski", "pfeiffer", "bc_human_only"):
+    for method in sorted({source[1] for source in CHECKPOINT_OF.values() if source is not None}):
         config = default_config(method)
         frames = decision_episodes(2, 8) if get_method(method).data_rate == "decision" \
             else control_episodes(2, 16)
@@ -62,6 +63,7 @@ def _untrained_checkpoints(folder: Path) -> Path:
 
 
 def _jobs(params, checkpoints: Path, methods: list[str], trials: int, worlds: list[str]):
+    from bcnav_pipeline.evaluation import methods as method_names
     from bcnav_pipeline.evaluation.plan import CHECKPOINT_OF, EvalJob
     from bcnav_pipeline.worlds import load_world
 
@@ -72,10 +74,23 @@ def _jobs(params, checkpoints: Path, methods: list[str], trials: int, worlds: li
         for method in methods:
             source = CHECKPOINT_OF[method]
             ckpt = None if source is None else str(checkpoints / source[1] / "seed-0")
+            route = _stand_in_route(params, name, task_id) if method == method_names.HUMAN_ROUTE else None
             jobs.append(EvalJob(suite="bench", world_role="train", world=name, task_id=task_id,
                                 method=method, seed=0, trials=tuple(range(trials)),
-                                checkpoint=ckpt, reference_xy=None, params=data))
+                                checkpoint=ckpt, reference_xy=route, params=data))
     return jobs
+
+
+def _stand_in_route(params, world: str, task_id: int) -> tuple[tuple[float, float], ...]:
+    """The global plan from the task's start to its goal: the route ``human_route`` drives
+    here in place of the average held-out demonstration (which a benchmark does not record;
+    the cost is the same drive along a path)."""
+    from bcnav_pipeline.parallel.world_cache import world_runtime
+
+    sim, stack = world_runtime(world, params.sim, params.nav)
+    task = sim.world.tasks[task_id]
+    path = stack.global_planner.plan(task.start_xy_m, task.goal_xy_m)
+    return tuple((float(x), float(y)) for x, y in path)
 
 
 def _warm(jobs) -> None:

@@ -28,3 +28,13 @@ def test_breakdown_benchmark_times_every_part(capsys):
         value = float(parts.split(f"{name} ")[1].split(",")[0].split(";")[0])
         assert value > 0, name
     assert len(lines) == 2 and _rates(lines[1]) and min(_rates(lines[1])) > 0
+
+
+def test_paper_benchmark_times_every_default_row(capsys):
+    from bcnav_pipeline.config import Params
+
+    assert main(["--only", "paper", "--trials", "1", "--worlds", "simple_train"]) == 0
+    lines = [x for x in capsys.readouterr().out.splitlines() if x.startswith("[paper]")]
+    timed = {x.split()[1].rstrip(":"): float(x.split()[2]) for x in lines[:-1]}
+    assert list(timed) == list(Params().evaluate.methods)  # human_route included: it has a route
+    assert min(timed.values()) > 0 and "projected" in lines[-1]
