@@ -153,6 +153,26 @@ def test_bojarski_layer_shapes_and_count():
 
 
 @pytest.mark.parametrize(
+    "config",
+    [BojarskiConfig(), BojarskiConfig(stack_size=1, num_segments=40, conv_channels=(8, 6),
+                                      kernel_sizes=(3, 4), strides=(3, 1), dense_sizes=(7,))],
+)
+def test_bojarski_forward_equals_its_conv1d_layers_with_the_same_gradients(config):
+    torch.manual_seed(3)
+    model = BojarskiModel(config)
+    x = torch.randn(B, 2 * config.stack_size, config.num_segments)
+    target = torch.randn(B, 2)
+    grads = []
+    for output in (model(x), model.dense(model.convs(x))):  # matrix products, then nn.Conv1d
+        model.zero_grad()
+        model.loss(output, target).backward()
+        grads.append([p.grad.clone() for p in model.parameters()])
+    torch.testing.assert_close(model(x), model.dense(model.convs(x)), rtol=1e-5, atol=1e-6)
+    for fast, reference in zip(*grads, strict=True):
+        torch.testing.assert_close(fast, reference, rtol=1e-4, atol=1e-6)
+
+
+@pytest.mark.parametrize(
     "method,count",
     [("bc", 22467), ("bc_human_only", 22467), ("bc_separate", 43267), ("bojarski", 53662),
      ("pfeiffer", 369602)],
