@@ -17,7 +17,7 @@ Usage::
 * ``scale``: the same jobs on a :class:`~bcnav_pipeline.parallel.JobRunner` with 1 and 2
   warm processes; speed-up (target >= 1.8x).
 * ``paper``: mean wall time per trial of every method on a sample of trials, projected to the
-  default params (2 suites x 6 tasks x 50 trials x 7 methods, one seed) over 2 workers
+  default params (2 suites x 6 tasks x 50 trials x every evaluated row, one seed) over 2 workers
   (target < 5 min).
 
 Checkpoints: ``--checkpoints DIR`` holding ``<method>/seed-0`` folders (e.g. a finetune
