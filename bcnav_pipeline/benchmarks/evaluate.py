@@ -74,7 +74,9 @@ def _jobs(params, checkpoints: Path, methods: list[str], trials: int, worlds: li
         for method in methods:
             source = CHECKPOINT_OF[method]
             ckpt = None if source is None else str(checkpoints / source[1] / "seed-0")
-            route = _stand_in_route(params, name, task_id) if method == method_names.HUMAN_ROUTE else None
+            route = None
+            if method == method_names.HUMAN_ROUTE:
+                route = _stand_in_route(params, name, task_id)
             jobs.append(EvalJob(suite="bench", world_role="train", world=name, task_id=task_id,
                                 method=method, seed=0, trials=tuple(range(trials)),
                                 checkpoint=ckpt, reference_xy=route, params=data))

@@ -162,12 +162,14 @@ def test_bojarski_forward_equals_its_conv1d_layers_with_the_same_gradients(confi
     model = BojarskiModel(config)
     x = torch.randn(B, 2 * config.stack_size, config.num_segments)
     target = torch.randn(B, 2)
-    grads = []
-    for output in (model(x), model.dense(model.convs(x))):  # matrix products, then nn.Conv1d
+    outputs, grads = [], []
+    for forward in (model, lambda x: model.dense(model.convs(x))):  # matrix products, nn.Conv1d
         model.zero_grad()
+        output = forward(x)
         model.loss(output, target).backward()
+        outputs.append(output.detach())
         grads.append([p.grad.clone() for p in model.parameters()])
-    torch.testing.assert_close(model(x), model.dense(model.convs(x)), rtol=1e-5, atol=1e-6)
+    torch.testing.assert_close(*outputs, rtol=1e-5, atol=1e-6)
     for fast, reference in zip(*grads, strict=True):
         torch.testing.assert_close(fast, reference, rtol=1e-4, atol=1e-6)
 

@@ -41,7 +41,7 @@ class BojarskiModel(PolicyModel):
     def forward(self, perception: torch.Tensor) -> torch.Tensor:
         batch = perception.shape[0]
         hidden = perception.transpose(1, 2)  # (B, length, channels)
-        for conv in self.convs[0:-1:2]:
+        for conv in self.convs[0:-1:2]:  # the Conv1d layers (each followed by its ReLU)
             windows = hidden.unfold(1, conv.kernel_size[0], conv.stride[0])  # (B, L', C, k)
             length = windows.shape[1]
             columns = windows.reshape(batch * length, -1)  # row (b, l'), column c * k + tap
