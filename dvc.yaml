@@ -749,6 +749,8 @@ stages:
     - train.finetune.mirror
     - segment.all_phases
     - augment.lateral_shift_m
+    - study.demo_counts
+    - ingest.demos_per_task
     outs:
     - reports/index.html:
         persist: true

@@ -81,8 +81,9 @@ def run(ctx: StageContext) -> None:
 
 STAGE = Stage(
     name="report",
+    # study.demo_counts and ingest.demos_per_task: the page names the counts the study runs
     params=("suites", "report", "evaluate", "train.seeds", "train.finetune.mirror", "segment.all_phases",
-            "augment.lateral_shift_m"),
+            "augment.lateral_shift_m", "study.demo_counts", "ingest.demos_per_task"),
     inputs=_inputs,
     optional_inputs=lambda params: [STUDY_TRIALS],
     outputs=lambda params: [HTML, METRICS, HEADLINE, FIGURES],

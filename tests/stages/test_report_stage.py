@@ -42,6 +42,19 @@ def test_report_stage_writes_page_metrics_and_figures(tmp_path, monkeypatch) -> 
     assert (root / "reports" / "metrics.json").read_bytes() == before
 
 
+def test_the_study_counts_the_page_names_are_part_of_the_fingerprint(tmp_path, monkeypatch) -> None:
+    from bcnav_pipeline.pipeline.status import stale_reasons
+
+    root = make_report_project(tmp_path, monkeypatch)
+    run_stage(_project(root), "report")
+    changed = open_project(root, overrides=["study.demo_counts=[1, 3]"],
+                           registry=Registry([report.STAGE]))
+    assert stale_reasons(changed, report.STAGE) == ["params changed: study.demo_counts"]
+    assert run_stage(changed, "report").status == "ran"
+    html = (root / "reports" / "index.html").read_text()
+    assert 'id="study-missing"' in html and "1, 3, 4 human" in html
+
+
 def test_report_stage_bad_trials_table_names_the_file(tmp_path, monkeypatch) -> None:
     root = make_report_project(tmp_path, monkeypatch)
     path = root / "stages" / "evaluate" / SUITE / "trials.parquet"
