@@ -162,6 +162,8 @@ study:
   - 1
   - 2
   - 4
+  - 8
+  - 16
 parallel:
   executor: process
   ray_address: null

@@ -68,9 +68,11 @@ class StudyParams(Section):
     demonstrations, everything else as in the main run. No stage reads these."""
 
     demo_counts: list[int] = Field(
-        default_factory=lambda: [1, 2, 4],
+        default_factory=lambda: [1, 2, 4, 8, 16],
         description="Human demonstrations per human task of a train world to fine-tune bc with "
-        "(scripted source); the study always adds ingest.demos_per_task, the main run's count [-].",
+        "(scripted source); the study always adds ingest.demos_per_task, the main run's count. "
+        "The default goes past the paper's 4 per task (a dozen per world), to show whether more "
+        "demonstrations still move the result [-].",
     )
 
     @field_validator("demo_counts")
