@@ -65,7 +65,8 @@ class ReportParams(Section):
 
 class StudyParams(Section):
     """The data-efficiency study (``bcnav study demos``): bc fine-tuned on fewer or more human
-    demonstrations, everything else as in the main run. No stage reads these."""
+    demonstrations, everything else as in the main run. Of the stages only ``report`` reads
+    them (its page names the counts the study runs)."""
 
     demo_counts: list[int] = Field(
         default_factory=lambda: [1, 2, 4, 8, 16],
