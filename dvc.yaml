@@ -743,14 +743,40 @@ stages:
     - bcnav_pipeline/worlds/validation.py
     params:
     - suites
-    - report
-    - evaluate
-    - train.seeds
-    - train.finetune.mirror
-    - segment.all_phases
-    - augment.lateral_shift_m
-    - study.demo_counts
+    - sim
+    - features
+    - actions
+    - nav
+    - generate.episodes_per_suite
+    - generate.min_start_goal_distance_m
+    - generate.seed
+    - ingest.source
+    - ingest.raw_dir
     - ingest.demos_per_task
+    - ingest.eval_demos_per_task
+    - ingest.seed
+    - ingest.max_speed_mps
+    - ingest.max_jump_m
+    - ingest.scripted
+    - segment
+    - augment
+    - train.methods
+    - train.seeds
+    - train.pretrain
+    - train.finetune
+    - train.num_threads
+    - evaluate.trials_per_task
+    - evaluate.success_radius_m
+    - evaluate.max_decisions
+    - evaluate.start_jitter_m
+    - evaluate.start_yaw_jitter_rad
+    - evaluate.lidar_noise_std_m
+    - evaluate.seed
+    - evaluate.methods
+    - evaluate.decision_time_s
+    - evaluate.path_resample_points
+    - report
+    - study
     outs:
     - reports/index.html:
         persist: true

@@ -64,10 +64,10 @@ def _untrained_checkpoints(folder: Path) -> Path:
 
 def _jobs(params, checkpoints: Path, methods: list[str], trials: int, worlds: list[str]):
     from bcnav_pipeline.evaluation import methods as method_names
-    from bcnav_pipeline.evaluation.plan import CHECKPOINT_OF, EvalJob
+    from bcnav_pipeline.evaluation.plan import CHECKPOINT_OF, EVALUATE_PARAMS, EvalJob
     from bcnav_pipeline.worlds import load_world
 
-    data = params.model_dump(mode="json")
+    data = params.nested_slice(EVALUATE_PARAMS)
     jobs = []
     for name in worlds:
         task_id = min(load_world(name).tasks_of_kind("eval"))

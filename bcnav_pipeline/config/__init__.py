@@ -11,7 +11,7 @@ the files. Import names from here.
 
 from bcnav_pipeline.config.base import ParamsError
 from bcnav_pipeline.config.dotted import get_dotted
-from bcnav_pipeline.config.params import Params
+from bcnav_pipeline.config.params import EXECUTION_KEYS, Params, result_keys, result_params
 from bcnav_pipeline.config.world_sim import (
     SuiteParams,
     RobotParams,
@@ -65,6 +65,9 @@ __all__ = [
     "ReportParams",
     "StudyParams",
     "Params",
+    "EXECUTION_KEYS",
+    "result_keys",
+    "result_params",
     "get_dotted",
     "load_params",
     "parse_override",

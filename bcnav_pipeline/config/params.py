@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from pydantic import Field, model_validator
+from pydantic import BaseModel, Field, model_validator
 
 from bcnav_pipeline.config.base import Section
 from bcnav_pipeline.config.data_stages import (
@@ -13,7 +13,7 @@ from bcnav_pipeline.config.data_stages import (
     IngestParams,
     SegmentParams,
 )
-from bcnav_pipeline.config.dotted import get_dotted
+from bcnav_pipeline.config.dotted import get_dotted, set_dotted
 from bcnav_pipeline.config.evaluation import (
     EvaluateParams,
     ParallelParams,
@@ -63,3 +63,42 @@ class Params(Section):
         """The values at dotted ``keys``, e.g. ``["suites", "sim.lidar"]``, as plain data."""
         data = self.model_dump(mode="json")
         return {key: get_dotted(data, key) for key in keys}
+
+    def nested_slice(self, keys: list[str] | tuple[str, ...]) -> dict[str, Any]:
+        """The values at dotted ``keys``, nested as in ``params.yaml``: valid params data on
+        its own, defaults standing for the keys left out."""
+        nested: dict[str, Any] = {}
+        for key, value in self.slice(keys).items():
+            set_dotted(nested, key, value)
+        return nested
+
+
+EXECUTION_KEYS = (
+    "generate.workers",
+    "ingest.workers",
+    "train.workers",
+    "train.checkpoint_every_epochs",
+    "evaluate.workers",
+    "parallel",
+)
+"""The keys that decide where and how work runs, never what it computes: no stage's
+fingerprint holds them, and the report does not state them."""
+
+
+def result_keys(model: type[BaseModel] = Params, prefix: str = "") -> tuple[str, ...]:
+    """The coarsest dotted keys that cover every param except :data:`EXECUTION_KEYS`."""
+    keys: list[str] = []
+    for name, field in model.model_fields.items():
+        key = f"{prefix}{name}"
+        if key in EXECUTION_KEYS:
+            continue
+        if any(k.startswith(key + ".") for k in EXECUTION_KEYS):
+            keys.extend(result_keys(field.annotation, prefix=key + "."))
+        else:
+            keys.append(key)
+    return tuple(keys)
+
+
+def result_params(params: Params) -> dict[str, Any]:
+    """The params without :data:`EXECUTION_KEYS`, nested as in ``params.yaml``."""
+    return params.nested_slice(result_keys())

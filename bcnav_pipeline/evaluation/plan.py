@@ -19,6 +19,7 @@ from typing import Any
 
 import numpy as np
 
+from bcnav_pipeline.config import EvaluateParams
 from bcnav_pipeline.evaluation import methods
 from bcnav_pipeline.training.layout import run_dir
 from bcnav_pipeline.worlds import load_world
@@ -44,6 +45,12 @@ TRIALS_PER_JOB = 10
 #: The ``seed`` column of the rows of a method without training (the planner): it runs once, the
 #: same whatever ``train.seeds`` holds.
 UNTRAINED_SEED = 0
+
+#: The params evaluate's results depend on: the stage's fingerprint, and all that a job carries
+#: (evaluate.workers and parallel say where jobs run, so a resumed run may change them).
+EVALUATE_PARAMS = ("suites", "sim", "nav", "features", "actions",
+                   *(f"evaluate.{key}" for key in EvaluateParams.model_fields if key != "workers"),
+                   "train.seeds", "train.methods")
 
 #: Params keys that only say which units the stage has (suites, methods, training seeds): none
 #: of them is part of one unit's result, whose own suite, method and seed are in its key.
@@ -159,7 +166,7 @@ def plan_jobs(
     passes ``ctx.input_path``). The planner runs once, its jobs carrying
     :data:`UNTRAINED_SEED`. Jobs are ordered by suite, world (train, test), task, method and
     seed; :meth:`EvalJob.unit` says which unit each belongs to."""
-    data = params.model_dump(mode="json")
+    data = params.nested_slice(EVALUATE_PARAMS)
     n = params.evaluate.trials_per_task
     chunks = [tuple(range(k, min(k + trials_per_job, n))) for k in range(0, n, trials_per_job)]
     jobs = []

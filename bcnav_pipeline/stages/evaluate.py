@@ -20,13 +20,14 @@ from __future__ import annotations
 
 import numpy as np
 
-from bcnav_pipeline.config import EvaluateParams, Params
+from bcnav_pipeline.config import Params
 from bcnav_pipeline.data import stage_provenance, write_dataset
 from bcnav_pipeline.evaluation.episodes import ROLLOUT_FEATURES, rollout_episode
 from bcnav_pipeline.evaluation.files import human_eval_path, load_human_demos, trials_path
 from bcnav_pipeline.evaluation.metrics import average_demonstration
 from bcnav_pipeline.evaluation.parts import part_path, read_part, units_dir, write_part
 from bcnav_pipeline.evaluation.plan import (
+    EVALUATE_PARAMS,
     UNIT_ENUMERATING_KEYS,
     EvalUnit,
     checkpoint_phase,
@@ -147,11 +148,7 @@ def run(ctx: StageContext) -> None:
 
 STAGE = Stage(
     name=NAME,
-    # no result depends on evaluate.workers or parallel: left out (a rerun that resumes a killed
-    # one may use other workers or another executor)
-    params=("suites", "sim", "nav", "features", "actions",
-            *(f"evaluate.{key}" for key in EvaluateParams.model_fields if key != "workers"),
-            "train.seeds", "train.methods"),
+    params=EVALUATE_PARAMS,
     inputs=_inputs,
     outputs=_outputs,
     run=run,

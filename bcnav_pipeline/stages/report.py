@@ -15,6 +15,7 @@ import json
 
 import pandas as pd
 
+from bcnav_pipeline.config import result_keys, result_params
 from bcnav_pipeline.evaluation import files
 from bcnav_pipeline.pipeline import Stage, StageContext, StageInputError
 from bcnav_pipeline.pipeline.provenance import git_dirty, git_sha, package_versions
@@ -56,7 +57,7 @@ def run(ctx: StageContext) -> None:
         trials=pd.concat(tables, ignore_index=True),
         worlds=worlds,
         human_demos=demos,
-        params=p.model_dump(mode="json"),
+        params=result_params(p),
         protocol=loaders.protocol(p),
         datasets=loaders.dataset_summaries(ctx.root, list(p.suites)),
         stage_runs=loaders.stage_runs(ctx.root),
@@ -81,9 +82,8 @@ def run(ctx: StageContext) -> None:
 
 STAGE = Stage(
     name="report",
-    # study.demo_counts and ingest.demos_per_task: the page names the counts the study runs
-    params=("suites", "report", "evaluate", "train.seeds", "train.finetune.mirror", "segment.all_phases",
-            "augment.lateral_shift_m", "study.demo_counts", "ingest.demos_per_task"),
+    # the page states every param a result depends on (and the counts the study runs)
+    params=result_keys(),
     inputs=_inputs,
     optional_inputs=lambda params: [STUDY_TRIALS],
     outputs=lambda params: [HTML, METRICS, HEADLINE, FIGURES],

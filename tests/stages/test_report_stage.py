@@ -49,10 +49,31 @@ def test_the_study_counts_the_page_names_are_part_of_the_fingerprint(tmp_path, m
     run_stage(_project(root), "report")
     changed = open_project(root, overrides=["study.demo_counts=[1, 3]"],
                            registry=Registry([report.STAGE]))
-    assert stale_reasons(changed, report.STAGE) == ["params changed: study.demo_counts"]
+    assert stale_reasons(changed, report.STAGE) == ["params changed: study"]
     assert run_stage(changed, "report").status == "ran"
     html = (root / "reports" / "index.html").read_text()
     assert 'id="study-missing"' in html and "1, 3, 4 human" in html
+
+
+def test_the_page_states_the_params_of_its_fingerprint_only(tmp_path, monkeypatch) -> None:
+    from bcnav_pipeline.pipeline.status import stale_reasons
+
+    root = make_report_project(tmp_path, monkeypatch)
+    run_stage(_project(root), "report")
+    # where work runs is no part of a result: the page does not state it, nor reruns for it
+    workers = open_project(root, overrides=["evaluate.workers=7", "train.workers=5"],
+                           registry=Registry([report.STAGE]))
+    assert stale_reasons(workers, report.STAGE) == []
+    html = (root / "reports" / "index.html").read_text()
+    params_block = html[html.index("Parameters the results depend on"):]
+    assert "lookahead_m:" in params_block and "lateral_shift_m:" in params_block
+    assert "workers:" not in params_block and "checkpoint_every_epochs:" not in params_block
+    # a param the results depend on makes the page stale, even where the trials come out the same
+    changed = open_project(root, overrides=["nav.lookahead_m=2.5"], registry=Registry([report.STAGE]))
+    assert stale_reasons(changed, report.STAGE) == ["params changed: nav"]
+    run_stage(changed, "report")
+    html = (root / "reports" / "index.html").read_text()
+    assert "lookahead_m: 2.5" in html[html.index("Parameters the results depend on"):]
 
 
 def test_report_stage_bad_trials_table_names_the_file(tmp_path, monkeypatch) -> None:
