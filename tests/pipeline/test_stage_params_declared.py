@@ -7,7 +7,6 @@ with every read of the params recorded (``params_reads``).
 
 from __future__ import annotations
 
-import shutil
 from pathlib import Path
 
 import pytest
@@ -31,15 +30,17 @@ def reads_by_stage(tmp_path_factory):
         mp.delenv(name, raising=False)
     root = tmp_path_factory.mktemp("declared") / "project"
     root.mkdir()
-    shutil.copy(REPO / "params.yaml", root / "params.yaml")
+    params = yaml.safe_load((REPO / "params.yaml").read_text())
+    params["suites"] = {"simple": {"train_world": "simple_train", "test_world": "simple_test"}}
+    (root / "params.yaml").write_text(yaml.safe_dump(params, sort_keys=False))
     smoke = yaml.safe_load((REPO / "params/smoke.yaml").read_text())
-    smoke["suites"] = {"simple": {"train_world": "simple_train", "test_world": "simple_test"}}
     smoke["generate"]["episodes_per_suite"] = 2
     smoke["train"]["pretrain"]["epochs"] = smoke["train"]["finetune"]["epochs"] = 1
     smoke["evaluate"]["max_decisions"] = 3
     (root / "smoke.yaml").write_text(yaml.safe_dump(smoke))
     try:
         project = open_project(root=root, extra_params=[root / "smoke.yaml"])
+        assert list(project.params.suites) == ["simple"]
         reads = {}
         for name in STAGES:
             with recording(project.params) as stage_reads:
