@@ -19,7 +19,7 @@ from typing import Any
 
 import numpy as np
 
-from bcnav_pipeline.config import EvaluateParams
+from bcnav_pipeline.config import EXECUTION_KEYS, EvaluateParams
 from bcnav_pipeline.evaluation import methods
 from bcnav_pipeline.training.layout import run_dir
 from bcnav_pipeline.worlds import load_world
@@ -47,9 +47,10 @@ TRIALS_PER_JOB = 10
 UNTRAINED_SEED = 0
 
 #: The params evaluate's results depend on: the stage's fingerprint, and all that a job carries
-#: (evaluate.workers and parallel say where jobs run, so a resumed run may change them).
+#: (not the execution keys: a resumed run may use other workers or another executor).
 EVALUATE_PARAMS = ("suites", "sim", "nav", "features", "actions",
-                   *(f"evaluate.{key}" for key in EvaluateParams.model_fields if key != "workers"),
+                   *(f"evaluate.{key}" for key in EvaluateParams.model_fields
+                     if f"evaluate.{key}" not in EXECUTION_KEYS),
                    "train.seeds", "train.methods")
 
 #: Params keys that only say which units the stage has (suites, methods, training seeds): none

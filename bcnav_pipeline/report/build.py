@@ -52,7 +52,7 @@ class ReportInputs:
             :mod:`bcnav_pipeline.evaluation.trials`.
         worlds: world name -> World, for every world in ``trials``.
         human_demos: (world, task_id) -> held-out human demonstrations, each (T, 2) [m].
-        params: the full params as plain data (``Params.model_dump(mode="json")``).
+        params: the params the results depend on, as plain data (``config.result_params``).
         protocol: evaluation protocol facts shown in the report (success radius, decision
             budget, the baselines' simulated-time budget, trials per task, seeds).
         datasets: one dict per dataset (suite, name, episodes, frames, fps, ...).
