@@ -2,9 +2,9 @@
 
 While :func:`recording` is active, a read of a field of a :class:`Section` (``params.sim.lidar``)
 records its dotted key in ``fields``, a ``model_dump`` of a section records the section's key in
-``whole``, and ``Params.slice(keys)`` records ``keys`` in ``whole``. Sections built during the recording (a job rebuilding
-its ``Params`` from JSON) are placed by their class: every path where ``params`` holds a
-section of that class.
+``whole``, and ``Params.slice(keys)`` records ``keys`` in ``whole``. Sections built during the
+recording (a job rebuilding its ``Params`` from JSON) are placed by their class: every path
+where ``params`` holds a section of that class.
 """
 
 from __future__ import annotations
@@ -100,4 +100,3 @@ def recording(params: Params) -> Iterator[Reads]:
         else:
             del Section.__getattribute__
         Params.slice = slice_
-

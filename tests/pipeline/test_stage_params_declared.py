@@ -1,8 +1,8 @@
 """Every stage reads only the params it declares (its fingerprint), besides the execution keys.
 
 A param that a stage reads but does not declare can change its output while its cached output
-stays "up to date". The real stages run on a smaller smoke profile (one suite, every evaluated method)
-with every read of the params recorded (``params_reads``).
+stays "up to date". The real stages run on a smaller smoke profile (one suite, every evaluated
+method) with every read of the params recorded (``params_reads``).
 """
 
 from __future__ import annotations
